@@ -1,0 +1,487 @@
+//! Learning vector quantization with fixed prototype labels: LVQ1
+//! (Eq. 4.41) and GLVQ (Eqs. 4.42–4.46), the fully-supervised baselines of
+//! Secs. 7.1 and 7.2, with prototype initialisation from class means.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::codebook::{check_sample, Codebook};
+use crate::error::{LearnerError, Result};
+use crate::lattice::{Lattice, LatticeShape};
+use crate::meta::kmeans;
+use crate::relevance::{apply_update, Judge, LvqEvent, NoRelevance, RelevanceContext, RelevanceRule};
+use crate::schedule::Schedule;
+
+/// The GLVQ sigmoid `f_t(g) = 1 / (1 + e^{−ξ g})` (Eq. 4.43, with the
+/// thesis's `t` read as a steepness `ξ`) and its derivative
+/// `∂f/∂g = ξ f (1 − f)` (Eq. 4.46 for `ξ = 1`).
+#[inline]
+pub fn sigmoid_derivative(g: f64, steepness: f64) -> f64 {
+    let f = 1.0 / (1.0 + (-steepness * g).exp());
+    steepness * f * (1.0 - f)
+}
+
+/// Eq. 4.42: `g(x) = (d_j − d_k) / (d_j + d_k)`.
+#[inline]
+pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
+    (d_j - d_k) / (d_j + d_k)
+}
+
+/// Which LVQ update a learner applies.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum LvqRule {
+    /// Eq. 4.41.
+    Lvq1,
+    /// Eqs. 4.42–4.46 with sigmoid steepness `ξ` (1 in the thesis).
+    Glvq {
+        /// `ξ`, the `t` of Eq. 4.43.
+        steepness: f64,
+    },
+}
+
+impl LvqRule {
+    /// The rule's name in the thesis: `LVQ1` or `GLVQ`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LvqRule::Lvq1 => "LVQ1",
+            LvqRule::Glvq { .. } => "GLVQ",
+        }
+    }
+}
+
+/// Parameters of a supervised LVQ learner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LvqParams {
+    /// The update rule.
+    pub rule: LvqRule,
+    /// Learning rate `α_t` (constant 0.1 in Sec. 7.2.3.1; 0.3 or 0.1 in Sec. 7.1.3).
+    pub alpha: Schedule,
+}
+
+impl LvqParams {
+    /// Validates the parameters, naming the offending field.
+    pub fn check(&self) -> Result<()> {
+        self.alpha.check("alpha", 0.0, 1.0)?;
+        if let LvqRule::Glvq { steepness } = self.rule {
+            if !(steepness.is_finite() && steepness > 0.0) {
+                return Err(LearnerError::invalid("steepness", steepness, "a finite number > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+struct LabelJudge<'a> {
+    labels: &'a [usize],
+    class: usize,
+}
+
+impl Judge for LabelJudge<'_> {
+    fn verdict(&self, i: usize) -> Option<bool> {
+        Some(self.labels[i] == self.class)
+    }
+}
+
+/// A fully-supervised LVQ classifier: a codebook whose prototype `i`
+/// carries the fixed label `c^i` (Eq. 4.39), trained online one labelled
+/// sample at a time. Samples are expected already scaled.
+///
+/// ```
+/// use afford_learner::lvq::{balanced_labels, LvqParams, LvqRule, SupervisedLvq};
+/// use afford_learner::codebook::Codebook;
+/// use afford_learner::lattice::{Lattice, LatticeShape};
+/// use afford_learner::schedule::Schedule;
+/// let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+/// let cb = Codebook::from_prototypes(lattice, 1, vec![0.4, 0.6]).unwrap();
+/// let params = LvqParams { rule: LvqRule::Lvq1, alpha: Schedule::Constant(0.1) };
+/// let mut lvq = SupervisedLvq::new(cb, balanced_labels(2, 2), params).unwrap();
+/// for _ in 0..50 {
+///     lvq.partial_fit(&[0.0], 0).unwrap();
+///     lvq.partial_fit(&[1.0], 1).unwrap();
+/// }
+/// assert_eq!(lvq.predict(&[0.1]).unwrap(), 0);
+/// assert_eq!(lvq.predict(&[0.9]).unwrap(), 1);
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SupervisedLvq<R = NoRelevance> {
+    codebook: Codebook,
+    labels: Vec<usize>,
+    params: LvqParams,
+    relevance: R,
+    step: u64,
+    correct_wins: Vec<u64>,
+    #[serde(skip)]
+    scratch: Vec<f64>,
+    #[serde(skip)]
+    lambda_buf: Vec<f64>,
+}
+
+impl SupervisedLvq<NoRelevance> {
+    /// A learner with the given prototypes and labels and no relevance rule.
+    pub fn new(codebook: Codebook, labels: Vec<usize>, params: LvqParams) -> Result<Self> {
+        Self::with_relevance(codebook, labels, params, NoRelevance)
+    }
+}
+
+impl<R: RelevanceRule> SupervisedLvq<R> {
+    /// A learner whose metric is adapted by `relevance` during training.
+    pub fn with_relevance(codebook: Codebook, labels: Vec<usize>, params: LvqParams, relevance: R) -> Result<Self> {
+        params.check()?;
+        relevance
+            .check()
+            .map_err(|m| LearnerError::invalid("relevance", relevance.name("LVQ"), m))?;
+        if labels.len() != codebook.len() {
+            return Err(LearnerError::DimensionMismatch {
+                what: "prototype labels".into(),
+                expected: codebook.len(),
+                got: labels.len(),
+            });
+        }
+        let m = codebook.len();
+        Ok(SupervisedLvq {
+            codebook,
+            labels,
+            params,
+            relevance,
+            step: 0,
+            correct_wins: vec![0; m],
+            scratch: Vec::new(),
+            lambda_buf: Vec::new(),
+        })
+    }
+
+    /// The codebook.
+    pub fn codebook(&self) -> &Codebook {
+        &self.codebook
+    }
+
+    /// Mutable access to the codebook (e.g. to set `λ` at classification time).
+    pub fn codebook_mut(&mut self) -> &mut Codebook {
+        &mut self.codebook
+    }
+
+    /// The fixed prototype labels `c^i`.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+
+    /// The relevance rule and its state.
+    pub fn relevance(&self) -> &R {
+        &self.relevance
+    }
+
+    /// Samples seen so far.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// How often each prototype won a training sample of its own class —
+    /// the update-frequency histogram used for prototype culling of
+    /// supervised learners (Sec. 7.2.3.1) and for the `p^i` of FC1.
+    pub fn correct_wins(&self) -> &[u64] {
+        &self.correct_wins
+    }
+
+    /// The name in the thesis's notation, e.g. `GLVQ` or `FC2GLVQ`.
+    pub fn name(&self) -> String {
+        self.relevance.name(self.params.rule.name())
+    }
+
+    /// One online update with the labelled sample `(x, y)`.
+    pub fn partial_fit(&mut self, x: &[f64], y: usize) -> Result<()> {
+        check_sample(x, self.codebook.dim(), "training sample")?;
+        let m = self.codebook.len();
+        self.scratch.resize(m, 0.0);
+        let mut dists = std::mem::take(&mut self.scratch);
+        self.codebook.distances_into(x, &mut dists);
+        let alpha = self.params.alpha.at(self.step);
+        let event = match self.params.rule {
+            LvqRule::Lvq1 => {
+                let winner = argmin(&dists, |_| true).expect("codebook is never empty");
+                LvqEvent::Winner {
+                    winner,
+                    correct: self.labels[winner] == y,
+                }
+            }
+            LvqRule::Glvq { steepness } => {
+                let j = argmin(&dists, |i| self.labels[i] == y);
+                let k = argmin(&dists, |i| self.labels[i] != y);
+                match (j, k) {
+                    (Some(j), Some(k)) => {
+                        let (dj, dk) = (dists[j], dists[k]);
+                        let dfdg = if dj + dk > 0.0 {
+                            sigmoid_derivative(glvq_mu(dj, dk), steepness)
+                        } else {
+                            0.0
+                        };
+                        LvqEvent::Pair {
+                            correct: j,
+                            incorrect: k,
+                            d_correct: dj,
+                            d_incorrect: dk,
+                            dfdg,
+                        }
+                    }
+                    _ => {
+                        // No prototype of the sample's class (or no other
+                        // class): GLVQ has no gradient; count the step only.
+                        self.scratch = dists;
+                        self.step += 1;
+                        return Ok(());
+                    }
+                }
+            }
+        };
+        let bmu = argmin(&dists, |_| true).expect("codebook is never empty");
+        if self.labels[bmu] == y {
+            self.correct_wins[bmu] += 1;
+        }
+        let judge = LabelJudge {
+            labels: &self.labels,
+            class: y,
+        };
+        let ctx = RelevanceContext {
+            step: self.step,
+            sample: x,
+            prototypes: self.codebook.prototypes(),
+            dim: self.codebook.dim(),
+            relevances: self.codebook.relevances(),
+            distances: &dists,
+            event,
+            judge: &judge,
+        };
+        let changed = apply_update(&mut self.relevance, &ctx, &mut self.lambda_buf);
+        match event {
+            LvqEvent::Winner { winner, correct } => {
+                // Eq. 4.41
+                self.codebook
+                    .move_towards(winner, x, if correct { alpha } else { -alpha });
+            }
+            LvqEvent::Pair {
+                correct,
+                incorrect,
+                d_correct: dj,
+                d_incorrect: dk,
+                dfdg,
+            } => {
+                let denom = (dj + dk) * (dj + dk);
+                if denom > 0.0 {
+                    // Eq. 4.44; Eq. 4.45 with the sign Appendix A derives (w^k repelled).
+                    self.codebook.move_towards(correct, x, alpha * dfdg * dk / denom);
+                    self.codebook.move_towards(incorrect, x, -alpha * dfdg * dj / denom);
+                }
+            }
+        }
+        if changed {
+            let buf = std::mem::take(&mut self.lambda_buf);
+            self.codebook.set_relevances_unchecked(&buf);
+            self.lambda_buf = buf;
+        }
+        self.scratch = dists;
+        self.step += 1;
+        Ok(())
+    }
+
+    /// The label of the nearest prototype (Eq. 4.6).
+    pub fn predict(&self, x: &[f64]) -> Result<usize> {
+        check_sample(x, self.codebook.dim(), "sample")?;
+        Ok(self.labels[self.codebook.bmu(x).0])
+    }
+
+    /// The nearest prototype among those that won at least one sample of
+    /// their class during training (prototype culling, PC); falls back to
+    /// all prototypes when none has.
+    pub fn predict_culled(&self, x: &[f64]) -> Result<usize> {
+        check_sample(x, self.codebook.dim(), "sample")?;
+        let mut best = None;
+        for i in 0..self.codebook.len() {
+            if self.correct_wins[i] > 0 {
+                let d = self.codebook.distance(x, i);
+                if best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((i, d));
+                }
+            }
+        }
+        Ok(match best {
+            Some((i, _)) => self.labels[i],
+            None => self.labels[self.codebook.bmu(x).0],
+        })
+    }
+}
+
+fn argmin(d: &[f64], keep: impl Fn(usize) -> bool) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, &v) in d.iter().enumerate() {
+        if keep(i) && best.is_none_or(|(_, b)| v < b) {
+            best = Some((i, v));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+/// Labels for `m` prototypes shared as evenly as possible among `classes`
+/// classes: prototype `i` gets class `i mod classes`, so the first
+/// `m mod classes` classes get one prototype more.
+pub fn balanced_labels(m: usize, classes: usize) -> Vec<usize> {
+    (0..m).map(|i| i % classes.max(1)).collect()
+}
+
+/// Prototypes at class-cluster means (Sec. 7.1.2): for each class `c`,
+/// k-means with `k = per_class[c]` on that class's (scaled) samples; the
+/// centroids become the prototypes of class `c`. Returns a 1×M codebook and
+/// the labels. Missing values are replaced by the class's feature mean
+/// before clustering.
+pub fn class_mean_prototypes<R: Rng + ?Sized, S: AsRef<[f64]>>(
+    samples: &[S],
+    labels: &[usize],
+    per_class: &[usize],
+    rng: &mut R,
+) -> Result<(Codebook, Vec<usize>)> {
+    if samples.len() != labels.len() {
+        return Err(LearnerError::DimensionMismatch {
+            what: "labels".into(),
+            expected: samples.len(),
+            got: labels.len(),
+        });
+    }
+    let dim = samples
+        .first()
+        .ok_or_else(|| LearnerError::InsufficientData("cannot compute class means of no samples".into()))?
+        .as_ref()
+        .len();
+    let mut weights = Vec::new();
+    let mut protolabels = Vec::new();
+    for (c, &k) in per_class.iter().enumerate() {
+        if k == 0 {
+            continue;
+        }
+        let rows: Vec<&[f64]> = samples
+            .iter()
+            .zip(labels)
+            .filter(|(_, &l)| l == c)
+            .map(|(s, _)| s.as_ref())
+            .collect();
+        if rows.len() < k {
+            return Err(LearnerError::InsufficientData(format!(
+                "class {c} has {} training samples, fewer than its {k} prototypes",
+                rows.len()
+            )));
+        }
+        let mut mean = vec![0.0; dim];
+        let mut count = vec![0usize; dim];
+        for r in &rows {
+            if r.len() != dim {
+                return Err(LearnerError::DimensionMismatch {
+                    what: "sample".into(),
+                    expected: dim,
+                    got: r.len(),
+                });
+            }
+            for (l, &v) in r.iter().enumerate() {
+                if !v.is_nan() {
+                    mean[l] += v;
+                    count[l] += 1;
+                }
+            }
+        }
+        for l in 0..dim {
+            mean[l] = if count[l] > 0 { mean[l] / count[l] as f64 } else { 0.5 };
+        }
+        let flat: Vec<f64> = rows
+            .iter()
+            .flat_map(|r| r.iter().enumerate().map(|(l, &v)| if v.is_nan() { mean[l] } else { v }))
+            .collect();
+        let clustering = kmeans(&flat, dim, k, 5, 100, rng)?;
+        weights.extend_from_slice(&clustering.centroids);
+        protolabels.extend(std::iter::repeat_n(c, k));
+    }
+    let m = protolabels.len();
+    let lattice = Lattice::new(1, m.max(2), LatticeShape::Rectangular)?;
+    if m < 2 {
+        return Err(LearnerError::invalid(
+            "per_class",
+            format!("{per_class:?}"),
+            "at least 2 prototypes in total",
+        ));
+    }
+    Ok((Codebook::from_prototypes(lattice, dim, weights)?, protolabels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn two_protos(a: f64, b: f64) -> Codebook {
+        let l = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+        Codebook::from_prototypes(l, 1, vec![a, b]).unwrap()
+    }
+
+    #[test]
+    fn lvq1_attracts_and_repels_by_hand() {
+        let p = LvqParams {
+            rule: LvqRule::Lvq1,
+            alpha: Schedule::Constant(0.5),
+        };
+        let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();
+        lvq.partial_fit(&[0.2], 0).unwrap(); // w0 correct: 0 + 0.5·0.2
+        assert!((lvq.codebook().prototype(0)[0] - 0.1).abs() < 1e-15);
+        lvq.partial_fit(&[0.3], 1).unwrap(); // w0 wins but wrong: 0.1 − 0.5·0.2
+        assert!((lvq.codebook().prototype(0)[0] - 0.0).abs() < 1e-15);
+        assert_eq!(lvq.correct_wins(), &[1, 0]);
+    }
+
+    #[test]
+    fn glvq_by_hand() {
+        let p = LvqParams {
+            rule: LvqRule::Glvq { steepness: 1.0 },
+            alpha: Schedule::Constant(1.0),
+        };
+        let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();
+        // x = 0.25, class 0: d_j = ¼·... with λ = 1 (1-D): d_j = 0.0625, d_k = 0.5625
+        lvq.partial_fit(&[0.25], 0).unwrap();
+        let (dj, dk): (f64, f64) = (0.0625, 0.5625);
+        let mu = (dj - dk) / (dj + dk);
+        let f = 1.0 / (1.0 + (-mu).exp());
+        let fp = f * (1.0 - f);
+        let wj = 0.0 + fp * dk / ((dj + dk) * (dj + dk)) * 0.25;
+        let wk = 1.0 - fp * dj / ((dj + dk) * (dj + dk)) * (0.25 - 1.0);
+        assert!((lvq.codebook().prototype(0)[0] - wj).abs() < 1e-15);
+        assert!((lvq.codebook().prototype(1)[0] - wk).abs() < 1e-15);
+        assert!(lvq.codebook().prototype(1)[0] > 1.0, "w^k is repelled");
+    }
+
+    #[test]
+    fn rejects_bad_parameters_and_samples() {
+        let p = LvqParams {
+            rule: LvqRule::Lvq1,
+            alpha: Schedule::Constant(2.0),
+        };
+        let e = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap_err();
+        assert!(e.to_string().contains("alpha"));
+        let p = LvqParams {
+            rule: LvqRule::Lvq1,
+            alpha: Schedule::Constant(0.1),
+        };
+        assert!(SupervisedLvq::new(two_protos(0.0, 1.0), vec![0], p.clone()).is_err());
+        let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();
+        assert!(lvq.partial_fit(&[0.0, 1.0], 0).is_err());
+    }
+
+    #[test]
+    fn class_means_place_prototypes_in_their_class() {
+        let samples = vec![vec![0.0], vec![0.1], vec![0.9], vec![1.0], vec![0.05]];
+        let labels = vec![0, 0, 1, 1, 0];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let (cb, l) = class_mean_prototypes(&samples, &labels, &[1, 1], &mut rng).unwrap();
+        assert_eq!(l, vec![0, 1]);
+        assert!((cb.prototype(0)[0] - 0.05).abs() < 1e-12);
+        assert!((cb.prototype(1)[0] - 0.95).abs() < 1e-12);
+        assert!(class_mean_prototypes(&samples, &labels, &[1, 3], &mut rng).is_err());
+    }
+
+    #[test]
+    fn balanced_labels_share_evenly() {
+        assert_eq!(balanced_labels(5, 2), vec![0, 1, 0, 1, 0]);
+    }
+}

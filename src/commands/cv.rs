@@ -1,0 +1,80 @@
+//! `afford cv`: the supervised protocol of Sec. 7.1 (repeated stratified
+//! k-fold cross-validation, training-fold scaling, the regimes of
+//! Sec. 7.1.3) on a user's labelled CSV.
+
+use std::path::PathBuf;
+
+use afford_experiments::protocol::LearnerKind;
+use afford_experiments::reproduce::{self, Options};
+use afford_experiments::Dataset;
+
+use super::reproduce::{command_line, progress_bar, set_threads};
+use super::CliError;
+
+/// Arguments of `afford cv`.
+#[derive(Debug, clap::Args)]
+pub struct CvArgs {
+    /// A CSV file with a header row; every column but the label must be numeric.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The label column (header name or 0-based index).
+    #[arg(long)]
+    pub label: String,
+    /// Comma-separated learners: LVQ1, RLVQ1, FC1LVQ1, FC2LVQ1, GLVQ, GRLVQ, FC1GLVQ, FC2GLVQ, SRNG.
+    #[arg(long, default_value = "LVQ1,RLVQ1,FC1LVQ1,FC2LVQ1,GLVQ,GRLVQ,FC1GLVQ,FC2GLVQ")]
+    pub learners: String,
+    /// Comma-separated regimes (random-1, random-300, means-1, means-300).
+    #[arg(long, value_delimiter = ',', default_value = "random-1,means-1")]
+    pub regimes: Vec<String>,
+    /// Folds of the stratified cross-validation.
+    #[arg(long, default_value_t = 10)]
+    pub folds: usize,
+    /// Trials instead of the regimes' (20 or 5).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Epochs instead of the regimes' (1 or 300).
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder for CSV and JSON.
+    #[arg(long, default_value = "out/cv")]
+    pub out: PathBuf,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Do not draw a progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs `afford cv`.
+pub fn run(a: CvArgs) -> Result<(), CliError> {
+    set_threads(a.threads)?;
+    let data = Dataset::from_csv(&a.data, &a.label)?;
+    let opts = Options {
+        out: a.out,
+        seed: a.seed,
+        trials: a.trials,
+        epochs: a.epochs,
+        datasets: Vec::new(),
+        regimes: a.regimes,
+        learners: LearnerKind::parse_list(&a.learners)?,
+        command: command_line(),
+    };
+    let pb = progress_bar(a.quiet);
+    let report = reproduce::cross_validate(&data, a.folds, &opts, &pb)?;
+    pb.finish_and_clear();
+    println!(
+        "{}: {} samples × {} features, {} classes; {}-fold cross-validation, mean ± s.d. accuracy in percent",
+        data.name,
+        data.len(),
+        data.dim(),
+        data.classes(),
+        a.folds
+    );
+    print!("{}", reproduce::render_7_2(&report));
+    println!("wrote {}", opts.out.join("results.{csv,json}").display());
+    Ok(())
+}

@@ -1,0 +1,271 @@
+//! `afford learn`: online self-supervised training from two data views.
+
+use std::path::PathBuf;
+
+use afford_experiments::split::{holdout, stratified_holdout};
+use afford_learner::classify::CrossViewClassifier;
+use afford_learner::lattice::LatticeShape;
+use afford_learner::meta::ValidityIndex;
+use afford_learner::prelude::*;
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+
+use super::CliError;
+use crate::data::{DataArgs, ViewData};
+
+/// Lattice arrangement on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum LatticeArg {
+    /// Hexagonal sheet (the thesis's).
+    Hexagonal,
+    /// Rectangular sheet.
+    Rectangular,
+}
+
+/// How features are scaled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScalingArg {
+    /// Min–max range fitted on the training split (the thesis's choice).
+    Fitted,
+    /// Running mean and s.d. from the first sample on (no look-ahead).
+    Online,
+}
+
+/// Arguments of `afford learn`.
+#[derive(Debug, clap::Args)]
+pub struct LearnArgs {
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// The learner: SOM⇔SOM, SSSOM, SSLVQ, SSGLVQ, or the thesis's notation
+    /// such as "(SOM → LVQ1) ⇔ SOM" (ASCII "->" and "<=>" work too).
+    #[arg(long, default_value = "SSLVQ")]
+    pub learner: String,
+    /// Passes over the training split (the thesis's long regime, Sec. 7.2.3.1).
+    #[arg(long, default_value_t = 100)]
+    pub epochs: usize,
+    /// Fraction of the run after which the input view switches from SOM to
+    /// its second phase (⅒ for the thesis's 100-epoch runs, ½ for 2 epochs).
+    #[arg(long, default_value_t = 0.1)]
+    pub switch: f64,
+    /// Keep the output metric fixed instead of refreshing it every epoch
+    /// from output-view relevance (Sec. 5.3.2.1; see docs/kstar.md).
+    #[arg(long)]
+    pub fixed_output_metric: bool,
+    /// Feature scaling.
+    #[arg(long, value_enum, default_value = "fitted")]
+    pub scaling: ScalingArg,
+    /// Fraction of the pairs held out for scoring (needs --label, or the generated data).
+    #[arg(long, default_value_t = 0.1)]
+    pub test_fraction: f64,
+    /// Codebook lattice rows (both views).
+    #[arg(long, default_value_t = 7)]
+    pub rows: usize,
+    /// Codebook lattice columns (both views).
+    #[arg(long, default_value_t = 7)]
+    pub cols: usize,
+    /// Codebook lattice arrangement.
+    #[arg(long, value_enum, default_value = "hexagonal")]
+    pub lattice: LatticeArg,
+    /// Classify with prototype culling (PC, Sec. 4.2.2.4).
+    #[arg(long)]
+    pub culling: bool,
+    /// Seed of every random draw (initialisation, sample order, split, generated data).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where to save the trained learner (rewritten after every epoch).
+    #[arg(long, default_value = "afford-learner.json")]
+    pub save: PathBuf,
+}
+
+fn check_args(a: &LearnArgs) -> Result<LearnerKind, CliError> {
+    let kind: LearnerKind = a.learner.parse()?;
+    if a.epochs == 0 {
+        return Err(CliError::Usage("--epochs must be at least 1".into()));
+    }
+    if !(0.0..1.0).contains(&a.test_fraction) {
+        return Err(CliError::Usage(format!(
+            "--test-fraction {} must be in [0, 1)",
+            a.test_fraction
+        )));
+    }
+    Ok(kind)
+}
+
+/// Runs `afford learn`.
+pub fn run(a: LearnArgs) -> Result<(), CliError> {
+    let kind = check_args(&a)?;
+    let data = a.data.load(a.seed, true, &[])?;
+    if data.inputs.len() != data.outputs.len() || data.inputs.is_empty() {
+        return Err(CliError::Usage(
+            "the input and output views must have the same, non-zero number of rows".into(),
+        ));
+    }
+    let n = data.inputs.len();
+    let (train, test) = match &data.labels {
+        Some(l) if a.test_fraction > 0.0 => stratified_holdout(l, a.test_fraction, a.seed),
+        _ => holdout(n, 0.0, a.seed),
+    };
+    let planned = (a.epochs * train.len()) as u64;
+    let (nin, nout) = (data.inputs[0].len(), data.outputs[0].len());
+    let mut params = LearnerParams::thesis(kind, nin, nout, planned).with_switch(PhaseSwitch::AtFraction {
+        fraction: a.switch,
+        planned,
+    });
+    let shape = match a.lattice {
+        LatticeArg::Hexagonal => LatticeShape::Hexagonal,
+        LatticeArg::Rectangular => LatticeShape::Rectangular,
+    };
+    for (view, rows, names) in [
+        (
+            &mut params.input,
+            train.iter().map(|&i| &data.inputs[i]).collect::<Vec<_>>(),
+            &data.input_names,
+        ),
+        (
+            &mut params.output,
+            train.iter().map(|&i| &data.outputs[i]).collect::<Vec<_>>(),
+            &data.output_names,
+        ),
+    ] {
+        view.rows = a.rows;
+        view.cols = a.cols;
+        view.shape = shape;
+        view.names = names.clone();
+        view.scaling = match a.scaling {
+            ScalingArg::Fitted => Scaling::MinMax(MinMaxScaler::fit(&rows)?),
+            ScalingArg::Online => Scaling::Online { width: 2.0 },
+        };
+    }
+    params.seed = a.seed;
+    if !a.fixed_output_metric {
+        params = params.with_output_relevance(train.len().max(1) as u64);
+    }
+    let mut learner = SelfSupervisedLearner::new(params)?;
+
+    let bar = ProgressBar::new(planned);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} samples ({per_sec}, eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(learner.notation());
+    let mut order = train.clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed);
+    for _ in 0..a.epochs {
+        order.shuffle(&mut rng);
+        for &i in &order {
+            learner
+                .partial_fit(&data.inputs[i], &data.outputs[i])
+                .map_err(|e| CliError::Usage(format!("{}: data row {}: {e}", data.source, i + 1)))?;
+            bar.inc(1);
+        }
+        learner.save(&a.save)?;
+    }
+    bar.finish_and_clear();
+
+    let classifier = learner.classifier(ClassifierParams {
+        culling: a.culling,
+        ..Default::default()
+    })?;
+    report(&a, &learner, &classifier, &data, &train, &test)?;
+    println!("saved     {}", a.save.display());
+    Ok(())
+}
+
+fn index_name(i: ValidityIndex) -> &'static str {
+    match i {
+        ValidityIndex::DaviesBouldin => "DB",
+        ValidityIndex::Dunn => "Dunn",
+        ValidityIndex::CalinskiHarabasz => "CH",
+        ValidityIndex::KrzanowskiLai => "KL",
+        ValidityIndex::Silhouette => "silhouette",
+    }
+}
+
+fn report(
+    a: &LearnArgs,
+    learner: &SelfSupervisedLearner,
+    c: &CrossViewClassifier,
+    data: &ViewData,
+    train: &[usize],
+    test: &[usize],
+) -> Result<(), CliError> {
+    let p = learner.params();
+    println!(
+        "learner   {}   {}×{} {} codebooks, {} input and {} output features",
+        learner.notation(),
+        p.input.rows,
+        p.input.cols,
+        p.input.shape,
+        p.input.dim,
+        p.output.dim
+    );
+    println!(
+        "data      {}: {} training and {} held-out pairs, {} epochs ({} samples)",
+        data.source,
+        train.len(),
+        test.len(),
+        a.epochs,
+        learner.step()
+    );
+    let votes: Vec<String> = c
+        .meta_clustering()
+        .votes
+        .iter()
+        .map(|(i, k)| format!("{} {k}", index_name(*i)))
+        .collect();
+    println!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "));
+    let k = c.k_star();
+    let mut samples = vec![0usize; k];
+    for &i in train {
+        samples[c.output_cluster(&data.outputs[i])?] += 1;
+    }
+    let mut protos = vec![0usize; k];
+    for i in 0..c.input_codebook().len() {
+        if let (Some(l), false) = (c.label(i), c.culled()[i]) {
+            protos[l] += 1;
+        }
+    }
+    let truth = match &data.labels {
+        Some(l) => {
+            let train_out: Vec<&Vec<f64>> = train.iter().map(|&i| &data.outputs[i]).collect();
+            let train_lab: Vec<usize> = train.iter().map(|&i| l[i]).collect();
+            Some(afford_learner::evaluation::label_clusters(c, &train_out, &train_lab)?)
+        }
+        None => None,
+    };
+    println!(
+        "  class   training samples   labelled input prototypes{}",
+        if truth.is_some() {
+            "   majority ground truth"
+        } else {
+            ""
+        }
+    );
+    for l in 0..k {
+        let gt = truth
+            .as_ref()
+            .map(|t| t[l].map_or("—".to_string(), |g| data.label_names[g].clone()))
+            .unwrap_or_default();
+        println!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt);
+    }
+    if let (Some(l), false) = (&data.labels, test.is_empty()) {
+        let pick = |rows: &[usize], v: &Vec<Vec<f64>>| rows.iter().map(|&i| v[i].clone()).collect::<Vec<_>>();
+        let s = score(
+            c,
+            &pick(train, &data.outputs),
+            &train.iter().map(|&i| l[i]).collect::<Vec<_>>(),
+            &pick(test, &data.inputs),
+            &pick(test, &data.outputs),
+            &test.iter().map(|&i| l[i]).collect::<Vec<_>>(),
+        )?;
+        println!(
+            "held-out  class discovery {:.1}%   class prediction {:.1}%   ({} pairs, Sec. 7.2.2)",
+            100.0 * s.discovery,
+            100.0 * s.prediction,
+            test.len()
+        );
+    }
+    Ok(())
+}

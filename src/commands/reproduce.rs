@@ -1,0 +1,148 @@
+//! `afford reproduce table-7.2|table-7.3`: the supervised relevance
+//! experiments of Sec. 7.1 on the embedded UCI data and the SIM set.
+
+use std::path::PathBuf;
+
+use afford_experiments::protocol::LearnerKind;
+use afford_experiments::reproduce::{self, Options};
+use afford_experiments::svm::SvmGrid;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::CliError;
+
+/// Which table to reproduce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// Table 7.2 (8 learners × 6 datasets × 4 regimes) and Figure 7.1.
+    #[value(name = "table-7.2")]
+    Table72,
+    /// Table 7.3 (FC1GLVQ & FC2GLVQ versus an RBF SVM).
+    #[value(name = "table-7.3")]
+    Table73,
+}
+
+/// Arguments of `afford reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// The table.
+    #[arg(value_enum)]
+    pub which: Which,
+    /// Output folder for CSV, JSON, tables and figures [default: out/table-7.2 or out/table-7.3].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Master seed: the same seed gives the same results on any number of threads.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Trials per regime instead of the thesis's (20 for one epoch, 5 for 300).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Epochs per fold instead of the thesis's (1 or 300), for every regime.
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Comma-separated datasets (SIM, iris, ionosphere, wine, soybean, wdbc) [default: all].
+    #[arg(long, value_delimiter = ',')]
+    pub datasets: Vec<String>,
+    /// Comma-separated regimes of Table 7.2 (random-1, random-300, means-1, means-300) [default: all].
+    #[arg(long, value_delimiter = ',')]
+    pub regimes: Vec<String>,
+    /// Comma-separated learners of Table 7.2 [default: all eight].
+    #[arg(long)]
+    pub learners: Option<String>,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Do not draw a progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A progress bar on stderr (hidden when `quiet` or stderr is not a terminal).
+pub fn progress_bar(quiet: bool) -> ProgressBar {
+    let pb = ProgressBar::with_draw_target(
+        Some(0),
+        if quiet {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        },
+    );
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent:>3}% eta {eta} {msg}") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb
+}
+
+/// Sets the size of rayon's global pool once.
+pub fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(CliError::Usage("--threads must be at least 1".into()));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| CliError::Usage(format!("--threads: {e}")))?;
+    }
+    Ok(())
+}
+
+/// The command line as typed, for the record.
+pub fn command_line() -> String {
+    let mut args: Vec<String> = std::env::args().collect();
+    if let Some(first) = args.first_mut() {
+        *first = "afford".into();
+    }
+    args.join(" ")
+}
+
+/// Runs `afford reproduce`.
+pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
+    set_threads(a.threads)?;
+    let learners = match &a.learners {
+        Some(l) => LearnerKind::parse_list(l)?,
+        None => Vec::new(),
+    };
+    let default_out = match a.which {
+        Which::Table72 => "out/table-7.2",
+        Which::Table73 => "out/table-7.3",
+    };
+    let opts = Options {
+        out: a.out.unwrap_or_else(|| PathBuf::from(default_out)),
+        seed: a.seed,
+        trials: a.trials,
+        epochs: a.epochs,
+        datasets: a.datasets,
+        regimes: a.regimes,
+        learners,
+        command: command_line(),
+    };
+    let pb = progress_bar(a.quiet);
+    let start = std::time::Instant::now();
+    let text = match a.which {
+        Which::Table72 => {
+            let report = reproduce::table_7_2(&opts, &pb)?;
+            pb.finish_and_clear();
+            println!("Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; - below, + above the thesis's band");
+            reproduce::render_7_2(&report)
+        }
+        Which::Table73 => {
+            if !opts.regimes.is_empty() || !opts.learners.is_empty() {
+                return Err(CliError::Usage(
+                    "table-7.3 runs FC1GLVQ, FC2GLVQ and the SVM under means-300; --regimes and --learners do not apply"
+                        .into(),
+                ));
+            }
+            let report = reproduce::table_7_3(&opts, &SvmGrid::default(), &pb)?;
+            pb.finish_and_clear();
+            println!("Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent");
+            reproduce::render_7_3(&report)
+        }
+    };
+    print!("{text}");
+    println!(
+        "wrote {} in {:.1} s",
+        opts.out.join("results.{csv,json}").display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

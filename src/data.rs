@@ -1,0 +1,101 @@
+//! Two-view data for the CLI: from a user's CSV or, with no file, the
+//! three-class dual-view data of Sec. 7.2.1.1 generated in-process.
+
+use std::path::PathBuf;
+
+use afford_experiments::{ColumnSelection, Table};
+use afford_learner::synthetic::three_class_dual_view;
+
+use crate::commands::CliError;
+
+/// Samples of one or two views, with optional ground truth.
+pub struct ViewData {
+    pub inputs: Vec<Vec<f64>>,
+    pub outputs: Vec<Vec<f64>>,
+    pub input_names: Vec<String>,
+    pub output_names: Vec<String>,
+    pub labels: Option<Vec<usize>>,
+    pub label_names: Vec<String>,
+    pub source: String,
+}
+
+/// Where the data comes from and which columns form each view.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DataArgs {
+    /// CSV file with a header row. Without it, the three-class dual-view
+    /// data of Sec. 7.2.1.1 (99 pairs, 13 + 13 features) is generated from --seed.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Input-view (object feature) columns: names, 0-based indices or
+    /// ranges such as `x1..x13` or `0-12`, comma-separated.
+    #[arg(long)]
+    pub input: Option<String>,
+    /// Output-view (effect) columns, as for --input.
+    #[arg(long)]
+    pub output: Option<String>,
+    /// Ground-truth label column, used only for scoring, never for training.
+    #[arg(long)]
+    pub label: Option<String>,
+}
+
+fn generated(seed: u64) -> ViewData {
+    let d = three_class_dual_view(seed);
+    ViewData {
+        input_names: (1..=13).map(|i| format!("x{i}")).collect(),
+        output_names: (1..=13).map(|i| format!("y{i}")).collect(),
+        inputs: d.inputs,
+        outputs: d.outputs,
+        labels: Some(d.labels),
+        label_names: vec!["1".into(), "2".into(), "3".into()],
+        source: format!("three-class dual-view data (Sec. 7.2.1.1), seed {seed}"),
+    }
+}
+
+impl DataArgs {
+    /// Loads the views; `need_output` is false for prediction, where only
+    /// the input view is read. `default_input` names the input columns
+    /// when --input is not given (e.g. the names saved with a model).
+    pub fn load(&self, seed: u64, need_output: bool, default_input: &[String]) -> Result<ViewData, CliError> {
+        let Some(path) = &self.data else {
+            if self.input.is_some() || self.output.is_some() || self.label.is_some() {
+                return Err(CliError::Usage(
+                    "--input, --output and --label select columns of --data FILE.csv".into(),
+                ));
+            }
+            return Ok(generated(seed));
+        };
+        let table = Table::read(path)?;
+        let input_sel = match (&self.input, default_input.is_empty()) {
+            (Some(s), _) => s.clone(),
+            (None, false) => default_input.join(","),
+            (None, true) => return Err(CliError::Usage("--input COLUMNS is required with --data".into())),
+        };
+        let in_cols = table.columns(&ColumnSelection(input_sel))?;
+        let out_cols = match (&self.output, need_output) {
+            (Some(s), _) => table.columns(&ColumnSelection(s.clone()))?,
+            (None, true) => return Err(CliError::Usage("--output COLUMNS is required with --data".into())),
+            (None, false) => Vec::new(),
+        };
+        let (labels, label_names) = match &self.label {
+            Some(l) => {
+                let c = table.column(l)?;
+                let (idx, names) = table.labels(c)?;
+                (Some(idx), names)
+            }
+            None => (None, Vec::new()),
+        };
+        Ok(ViewData {
+            inputs: table.numeric(&in_cols)?,
+            outputs: if out_cols.is_empty() {
+                Vec::new()
+            } else {
+                table.numeric(&out_cols)?
+            },
+            input_names: table.names(&in_cols),
+            output_names: table.names(&out_cols),
+            labels,
+            label_names,
+            source: path.display().to_string(),
+        })
+    }
+}

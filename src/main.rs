@@ -1,0 +1,49 @@
+//! `afford`: self-supervised learning of object push affordances from the
+//! command line.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod commands;
+mod data;
+
+/// Learn object affordances online, without labels, from two co-occurring
+/// data views (Ridge, 2014).
+#[derive(Debug, Parser)]
+#[command(name = "afford", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Train the self-supervised multi-view learner online and report the
+    /// classes it discovered.
+    Learn(commands::learn::LearnArgs),
+    /// Predict the class of every row of a CSV file with a saved learner.
+    Predict(commands::predict::PredictArgs),
+    /// Reproduce the thesis's Table 7.2 or 7.3 (supervised relevance
+    /// determination on the UCI data and the simulated set).
+    Reproduce(commands::reproduce::ReproduceArgs),
+    /// Cross-validate supervised LVQ learners on a labelled CSV file.
+    Cv(commands::cv::CvArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Learn(a) => commands::learn::run(a),
+        Command::Predict(a) => commands::predict::run(a),
+        Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::Cv(a) => commands::cv::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

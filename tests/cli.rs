@@ -1,0 +1,167 @@
+//! End-to-end tests of the `afford` command line: learning from the
+//! embedded data and from a user's CSV, predicting with a saved model, and
+//! the errors a user sees for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use afford_learner::synthetic::three_class_dual_view;
+
+fn afford(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the afford binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("afford-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The three-class data written as a two-view CSV with a text label column.
+fn write_csv(path: &Path) {
+    let d = three_class_dual_view(11);
+    let mut s = String::new();
+    let head: Vec<String> = (1..=13)
+        .map(|i| format!("x{i}"))
+        .chain((1..=13).map(|i| format!("y{i}")))
+        .chain(["kind".to_string()])
+        .collect();
+    s.push_str(&head.join(","));
+    s.push('\n');
+    for i in 0..d.len() {
+        let row: Vec<String> = d.inputs[i].iter().chain(&d.outputs[i]).map(|v| v.to_string()).collect();
+        s.push_str(&format!(
+            "{},{}\n",
+            row.join(","),
+            ["rolls", "slides", "topples"][d.labels[i]]
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn learn_with_no_arguments_runs_on_the_embedded_data_and_saves() {
+    let dir = scratch("default");
+    let o = afford(&dir, &["learn"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("(SOM → LVQ1) ⇔ SOM"), "{out}");
+    assert!(out.contains("k* = "), "{out}");
+    assert!(out.contains("class discovery"), "{out}");
+    assert!(dir.join("afford-learner.json").exists());
+    let p = afford(&dir, &["predict"]);
+    assert!(p.status.success(), "{}", stderr(&p));
+    let csv = stdout(&p);
+    assert!(csv.starts_with("row,class,bmu,bmu_culled,p_class1"), "{csv}");
+    assert_eq!(csv.lines().count(), 100, "a header and 99 rows");
+}
+
+#[test]
+fn learn_and_predict_from_a_users_csv() {
+    let dir = scratch("csv");
+    write_csv(&dir.join("pushes.csv"));
+    let o = afford(
+        &dir,
+        &[
+            "learn",
+            "--data",
+            "pushes.csv",
+            "--input",
+            "x1..x13",
+            "--output",
+            "y1-y13",
+            "--label",
+            "kind",
+            "--learner",
+            "(SOM->GLVQ)<=>SOM",
+            "--epochs",
+            "3",
+            "--save",
+            "m.json",
+            "--seed",
+            "4",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("(SOM → GLVQ) ⇔ SOM"), "{out}");
+    assert!(out.contains("majority ground truth"), "{out}");
+    // predict picks the model's own input columns by name
+    let p = afford(
+        &dir,
+        &[
+            "predict",
+            "--model",
+            "m.json",
+            "--data",
+            "pushes.csv",
+            "--out",
+            "pred.csv",
+        ],
+    );
+    assert!(p.status.success(), "{}", stderr(&p));
+    let pred = std::fs::read_to_string(dir.join("pred.csv")).unwrap();
+    assert_eq!(pred.lines().count(), 100);
+    let first: Vec<&str> = pred.lines().nth(1).unwrap().split(',').collect();
+    let posteriors: f64 = first[4..].iter().map(|v| v.parse::<f64>().unwrap()).sum();
+    assert!((posteriors - 1.0).abs() < 1e-9, "{first:?}");
+}
+
+#[test]
+fn malformed_csv_names_line_and_column() {
+    let dir = scratch("bad");
+    std::fs::write(dir.join("ragged.csv"), "a,b,c\n1,2,3\n4,5\n").unwrap();
+    let o = afford(
+        &dir,
+        &["learn", "--data", "ragged.csv", "--input", "a", "--output", "b"],
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("ragged.csv:3"), "{}", stderr(&o));
+
+    std::fs::write(dir.join("text.csv"), "a,b,c\n1,2,3\n4,five,6\n").unwrap();
+    let o = afford(
+        &dir,
+        &["learn", "--data", "text.csv", "--input", "a", "--output", "b,c"],
+    );
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("text.csv:3") && e.contains("`b`") && e.contains("five"),
+        "{e}"
+    );
+
+    let o = afford(
+        &dir,
+        &["learn", "--data", "text.csv", "--input", "a", "--output", "zzz"],
+    );
+    assert!(stderr(&o).contains("no column `zzz`"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_arguments_are_clear_errors() {
+    let dir = scratch("args");
+    let o = afford(&dir, &["learn", "--learner", "LVQ7"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("SSLVQ"), "{}", stderr(&o));
+    let o = afford(&dir, &["learn", "--rows", "0"]);
+    assert!(stderr(&o).contains("input.rows"), "{}", stderr(&o));
+    let o = afford(&dir, &["predict", "--model", "missing.json"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("missing.json"), "{}", stderr(&o));
+    std::fs::write(dir.join("broken.json"), "{\"format\":\"afford-learner\"").unwrap();
+    let o = afford(&dir, &["predict", "--model", "broken.json"]);
+    assert!(stderr(&o).contains("broken.json"), "{}", stderr(&o));
+}

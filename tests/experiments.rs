@@ -1,0 +1,185 @@
+//! End-to-end tests of `afford reproduce` and `afford cv` through the
+//! binary: shortened runs that write CSV and JSON, and the errors a user
+//! sees for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn afford(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the afford binary runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("afford-exp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn shortened_table_7_2_writes_csv_json_and_figure() {
+    let dir = scratch("t72");
+    let o = afford(
+        &dir,
+        &[
+            "reproduce",
+            "table-7.2",
+            "--trials",
+            "1",
+            "--epochs",
+            "1",
+            "--datasets",
+            "iris",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("IRIS") && out.contains("FC2GLVQ") && out.contains("(95±5)"),
+        "{out}"
+    );
+    let base = dir.join("out/table-7.2");
+    let csv = std::fs::read_to_string(base.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 * 8, "{csv}");
+    assert!(csv.starts_with("regime,dataset,learner,mean,sd,thesis_mean"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(base.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["cells"].as_array().unwrap().len(), 32);
+    assert_eq!(json["complete"], true);
+    assert!(base.join("figures/figure-7.1-iris.png").exists());
+    // the same seed gives the same numbers
+    let again = afford(
+        &dir,
+        &[
+            "reproduce",
+            "table-7.2",
+            "--trials",
+            "1",
+            "--epochs",
+            "1",
+            "--datasets",
+            "iris",
+            "--quiet",
+            "--out",
+            "b",
+            "--threads",
+            "1",
+        ],
+    );
+    assert!(again.status.success(), "{}", text(&again.stderr));
+    assert_eq!(csv, std::fs::read_to_string(dir.join("b/results.csv")).unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn shortened_table_7_3_runs_the_svm() {
+    let dir = scratch("t73");
+    let o = afford(
+        &dir,
+        &[
+            "reproduce",
+            "table-7.3",
+            "--trials",
+            "1",
+            "--epochs",
+            "2",
+            "--datasets",
+            "iris",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains("SVM") && out.contains("(96±6)"), "{out}");
+    let csv = std::fs::read_to_string(dir.join("out/table-7.3/results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn cv_on_a_users_csv() {
+    let dir = scratch("cv");
+    let mut s = String::from("f1,f2,kind\n");
+    for i in 0..40 {
+        let c = i % 2;
+        s.push_str(&format!(
+            "{},{},{}\n",
+            c as f64 + (i as f64) * 0.001,
+            0.5 - i as f64 * 0.002,
+            ["a", "b"][c]
+        ));
+    }
+    std::fs::write(dir.join("d.csv"), s).unwrap();
+    let o = afford(
+        &dir,
+        &[
+            "cv",
+            "--data",
+            "d.csv",
+            "--label",
+            "kind",
+            "--learners",
+            "LVQ1,FC2GLVQ",
+            "--trials",
+            "2",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("FC2GLVQ"));
+    assert!(dir.join("out/cv/results.json").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let dir = scratch("bad");
+    std::fs::write(dir.join("text.csv"), "a,kind\n1,x\nhello,y\n").unwrap();
+    let o = afford(&dir, &["cv", "--data", "text.csv", "--label", "kind", "--quiet"]);
+    assert!(!o.status.success());
+    let e = text(&o.stderr);
+    assert!(e.contains("text.csv:3") && e.contains("hello"), "{e}");
+
+    let o = afford(&dir, &["cv", "--data", "text.csv", "--label", "species", "--quiet"]);
+    let e = text(&o.stderr);
+    assert!(!o.status.success() && e.contains("no column `species`"), "{e}");
+
+    let mut s = String::from("a,kind\n");
+    for i in 0..12 {
+        s.push_str(&format!("{i},x\n"));
+    }
+    s.push_str("3,lonely\n");
+    std::fs::write(dir.join("one.csv"), s).unwrap();
+    let o = afford(&dir, &["cv", "--data", "one.csv", "--label", "kind", "--quiet"]);
+    let e = text(&o.stderr);
+    assert!(!o.status.success() && e.contains("class `lonely` has 1 sample"), "{e}");
+
+    let o = afford(&dir, &["reproduce", "table-7.2", "--datasets", "mnist", "--quiet"]);
+    let e = text(&o.stderr);
+    assert!(!o.status.success() && e.contains("unknown dataset `mnist`"), "{e}");
+    let o = afford(
+        &dir,
+        &[
+            "cv",
+            "--data",
+            "one.csv",
+            "--label",
+            "kind",
+            "--learners",
+            "XLVQ",
+            "--quiet",
+        ],
+    );
+    assert!(text(&o.stderr).contains("unknown learner `XLVQ`"));
+    assert!(!dir.join("out").exists() || std::fs::read_dir(dir.join("out")).unwrap().next().is_none());
+    std::fs::remove_dir_all(&dir).ok();
+}
