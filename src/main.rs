@@ -29,6 +29,12 @@ enum Command {
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Cross-validate supervised LVQ learners on a labelled CSV file.
     Cv(commands::cv::CvArgs),
+    /// Render the pre-push colour image, depth PNG and PLY of an object in a
+    /// simulated scene.
+    Render(commands::sim::RenderArgs),
+    /// Run one simulated push trial and write its video, depth before and
+    /// after, and true trajectory.
+    Push(commands::sim::PushArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +44,8 @@ fn main() -> ExitCode {
         Command::Predict(a) => commands::predict::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Cv(a) => commands::cv::run(a),
+        Command::Render(a) => commands::sim::render(a),
+        Command::Push(a) => commands::sim::push(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -165,3 +165,90 @@ fn bad_arguments_are_clear_errors() {
     let o = afford(&dir, &["predict", "--model", "broken.json"]);
     assert!(stderr(&o).contains("broken.json"), "{}", stderr(&o));
 }
+
+fn scene(name: &str) -> String {
+    format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn render_writes_sensor_frames_and_keeps_truth_apart() {
+    let dir = scratch("render");
+    let o = afford(
+        &dir,
+        &[
+            "render",
+            "--scene",
+            &scene("katana.toml"),
+            "--object",
+            "book",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "sensors/flea_colour.png",
+        "sensors/bumblebee_depth.png",
+        "sensors/bumblebee_depth.ply",
+        "sensors/cameras/bumblebee.json",
+    ] {
+        assert!(dir.join("r").join(f).exists(), "{f} missing");
+    }
+    assert!(dir.join("r/truth/object.json").exists());
+}
+
+#[test]
+fn push_runs_a_trial_and_reports_unknown_names() {
+    let dir = scratch("push");
+    let o = afford(
+        &dir,
+        &[
+            "push",
+            "--scene",
+            &scene("kuka.toml"),
+            "--object",
+            "handball",
+            "--video-size",
+            "160x120",
+            "--out",
+            "t",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("Completed"), "{}", stdout(&o));
+    let traj = std::fs::read_to_string(dir.join("t/truth/trajectory.csv")).unwrap();
+    assert!(traj.lines().count() > 100);
+    assert!(dir.join("t/sensors/video/colour_00000.png").exists());
+
+    let o = afford(
+        &dir,
+        &[
+            "push",
+            "--scene",
+            &scene("kuka.toml"),
+            "--object",
+            "pepsi_can",
+            "--out",
+            "u",
+        ],
+    );
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("valid names") && stderr(&o).contains("handball"),
+        "{}",
+        stderr(&o)
+    );
+    let o = afford(
+        &dir,
+        &[
+            "push",
+            "--scene",
+            &scene("kuka.toml"),
+            "--video-size",
+            "big",
+            "--out",
+            "v",
+        ],
+    );
+    assert!(stderr(&o).contains("WIDTHxHEIGHT"), "{}", stderr(&o));
+}

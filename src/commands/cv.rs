@@ -8,7 +8,7 @@ use afford_experiments::protocol::LearnerKind;
 use afford_experiments::reproduce::{self, Options};
 use afford_experiments::Dataset;
 
-use super::reproduce::{command_line, progress_bar, set_threads};
+use super::reproduce::{command_line, emit, progress_bar, set_threads};
 use super::CliError;
 
 /// Arguments of `afford cv`.
@@ -66,15 +66,15 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
     let pb = progress_bar(a.quiet);
     let report = reproduce::cross_validate(&data, a.folds, &opts, &pb)?;
     pb.finish_and_clear();
-    println!(
-        "{}: {} samples × {} features, {} classes; {}-fold cross-validation, mean ± s.d. accuracy in percent",
+    emit(&format!(
+        "{}: {} samples × {} features, {} classes; {}-fold cross-validation, mean ± s.d. accuracy in percent\n{}wrote {}\n",
         data.name,
         data.len(),
         data.dim(),
         data.classes(),
-        a.folds
-    );
-    print!("{}", reproduce::render_7_2(&report));
-    println!("wrote {}", opts.out.join("results.{csv,json}").display());
+        a.folds,
+        reproduce::render_7_2(&report),
+        opts.out.join("results.{csv,json}").display()
+    ));
     Ok(())
 }

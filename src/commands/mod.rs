@@ -4,6 +4,7 @@ pub mod cv;
 pub mod learn;
 pub mod predict;
 pub mod reproduce;
+pub mod sim;
 
 /// A command's failure, printed as `error: …`.
 #[derive(Debug, thiserror::Error)]
@@ -17,6 +18,9 @@ pub enum CliError {
     /// From an evaluation protocol (`afford reproduce`, `afford cv`).
     #[error(transparent)]
     Experiment(#[from] afford_experiments::ExperimentError),
+    /// From the simulated rig.
+    #[error(transparent)]
+    Sim(#[from] afford_sim::error::SimError),
     /// Writing an output file.
     #[error("{path}: {message}")]
     Write {

@@ -86,6 +86,12 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Writes to stdout, ignoring a closed pipe (`afford … | head`).
+pub fn emit(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
 /// The command line as typed, for the record.
 pub fn command_line() -> String {
     let mut args: Vec<String> = std::env::args().collect();
@@ -122,8 +128,11 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         Which::Table72 => {
             let report = reproduce::table_7_2(&opts, &pb)?;
             pb.finish_and_clear();
-            println!("Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; - below, + above the thesis's band");
-            reproduce::render_7_2(&report)
+            format!(
+                "Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; \
+                 - below, + above the thesis's band\n{}",
+                reproduce::render_7_2(&report)
+            )
         }
         Which::Table73 => {
             if !opts.regimes.is_empty() || !opts.learners.is_empty() {
@@ -134,15 +143,17 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
             }
             let report = reproduce::table_7_3(&opts, &SvmGrid::default(), &pb)?;
             pb.finish_and_clear();
-            println!("Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent");
-            reproduce::render_7_3(&report)
+            format!(
+                "Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent\n{}",
+                reproduce::render_7_3(&report)
+            )
         }
     };
-    print!("{text}");
-    println!(
-        "wrote {} in {:.1} s",
+    emit(&text);
+    emit(&format!(
+        "wrote {} in {:.1} s\n",
         opts.out.join("results.{csv,json}").display(),
         start.elapsed().as_secs_f64()
-    );
+    ));
     Ok(())
 }

@@ -1,10 +1,28 @@
 //! # afford-experiments
 //!
-//! The evaluation layer: loading a user's data views from CSV
-//! ([`table`]), splitting them for held-out scoring ([`split`]), labelled
-//! datasets ([`dataset`]: the UCI sets and SIM of Sec. 7.1.1), repeated
-//! stratified cross-validation ([`cv`]) and the supervised relevance
-//! protocol of Sec. 7.1 ([`protocol`]).
+//! The evaluation layer:
+//!
+//! - [`table`], [`split`]: a user's data views from CSV, hold-out splits;
+//! - [`dataset`]: labelled datasets — the five UCI sets of Sec. 7.1.1
+//!   (embedded), the Bojer et al. simulated set SIM, any labelled CSV;
+//! - [`cv`]: repeated stratified k-fold cross-validation and min–max
+//!   scaling fitted on the training folds only;
+//! - [`protocol`]: the learners of Table 7.2 behind [`protocol::OnlineClassifier`],
+//!   the four regimes of Sec. 7.1.3, and the parallel, seeded evaluation;
+//! - [`svm`]: the RBF-kernel SVM baseline of Table 7.3 (linfa-svm) with an
+//!   inner grid search;
+//! - [`reference`](mod@reference): the thesis's Tables 7.2 and 7.3 as reference data;
+//! - [`reproduce`]: running and writing Tables 7.2/7.3 and Figure 7.1
+//!   ([`plot`]).
+//!
+//! ```
+//! use afford_experiments::protocol::{evaluate, LearnerKind, Protocol, Regime};
+//! use afford_experiments::Dataset;
+//! let regime = Regime { trials: 1, ..Regime::by_id("means-1").unwrap() };
+//! let cells = evaluate(&Dataset::iris(), &[LearnerKind::Lvq1], &regime, &Protocol::default(),
+//!                      &indicatif::ProgressBar::hidden()).unwrap();
+//! assert!(cells[0].mean > 0.85);
+//! ```
 
 #![warn(missing_docs)]
 

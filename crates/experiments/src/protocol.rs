@@ -68,8 +68,10 @@ impl<R: RelevanceRule> OnlineClassifier for SupervisedLvq<R> {
         Ok(SupervisedLvq::predict(self, x)?)
     }
 
+    /// The metric's weights normalised to sum 1 (a learner without a
+    /// relevance rule uses the plain Euclidean `λ_l = 1`: uniform weights).
     fn relevances(&self) -> Vec<f64> {
-        self.codebook().relevances().to_vec()
+        afford_relevance::fisher::normalise(self.codebook().relevances())
     }
 }
 

@@ -233,12 +233,15 @@ pub fn render_7_2(report: &Report) -> String {
         if cells.is_empty() {
             continue;
         }
+        let thesis = if report.table == "7.2" {
+            format!("; thesis: {} trials", thesis_trials(&r.id))
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "{}, {} TRIALS (ours: {} epoch(s))",
-            r.title,
-            thesis_trials(&r.id),
-            r.epochs
+            "{} — ours: {} trial(s) × {}-fold, {} epoch(s){thesis}",
+            r.title, r.trials, report.protocol.folds, r.epochs
         );
         let mut dsets: Vec<String> = Vec::new();
         for c in &cells {
@@ -271,11 +274,13 @@ pub fn render_7_2(report: &Report) -> String {
         }
     }
     let (within, below, above) = band_counts(&report.cells);
-    let _ = writeln!(
-        s,
-        "\ncells: {} — within one thesis s.d.: {within}, below: {below} (-), above: {above} (+)",
-        report.cells.len()
-    );
+    if within + below + above > 0 {
+        let _ = writeln!(
+            s,
+            "\ncells: {} — within one thesis s.d.: {within}, below: {below} (-), above: {above} (+)",
+            report.cells.len()
+        );
+    }
     s
 }
 

@@ -2,7 +2,7 @@
 //! maintained SVM of the linfa project; C-SVC solved by SMO).
 //!
 //! Multi-class problems are decomposed one-vs-one, as LIBSVM (the thesis's
-//! reference [19]) does: one binary SVM per pair of classes, and the class
+//! reference 19) does: one binary SVM per pair of classes, and the class
 //! with most votes wins (ties go to the lower class index). The kernel is
 //! `k(x, x') = exp(−γ ‖x − x'‖²)`; linfa's `gaussian_kernel(eps)` is the
 //! same kernel with `eps = 1/γ`.

@@ -512,7 +512,11 @@ mod tests {
             .iter()
             .all(|&v| v == 0.0 || (v - lam.iter().cloned().fold(0.0, f64::max)).abs() < 1e-12));
         assert!(lam[0] > 0.0 || lam[1] > 0.0, "{lam:?}");
-        assert_eq!(l.output().codebook().relevances()[5], 1.0 / 13.0, "learner untouched");
+        assert_eq!(
+            l.output().codebook().relevances()[5],
+            1.0,
+            "learner untouched (plain Euclidean metric)"
+        );
         assert!(l.classifier_with_wins(ClassifierParams::default(), &wins[..3]).is_err());
     }
 }

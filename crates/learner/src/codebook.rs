@@ -22,8 +22,8 @@ use crate::lattice::Lattice;
 /// let cb = Codebook::from_prototypes(lattice, 2, vec![0.0, 0.0, 1.0, 1.0]).unwrap();
 /// let (bmu, d2) = cb.bmu(&[0.9, 0.8]);
 /// assert_eq!(bmu, 1);
-/// // uniform λ = 1/2: d² = ½(0.1² + 0.2²)
-/// assert!((d2 - 0.025).abs() < 1e-12);
+/// // plain Euclidean metric, λ = 1: d² = 0.1² + 0.2²
+/// assert!((d2 - 0.05).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Codebook {
@@ -59,8 +59,8 @@ pub fn normalised_relevances(lambda: &[f64], dim: usize) -> Result<Vec<f64>> {
 }
 
 impl Codebook {
-    /// A codebook with the given prototypes (row-major, `M × dim`), uniform
-    /// relevances `λ_l = 1/dim` and zero win counts.
+    /// A codebook with the given prototypes (row-major, `M × dim`), the
+    /// plain Euclidean metric `λ_l = 1` (Sec. 4.3.1.1) and zero win counts.
     pub fn from_prototypes(lattice: Lattice, dim: usize, weights: Vec<f64>) -> Result<Self> {
         if dim == 0 {
             return Err(LearnerError::invalid("dim", dim, "at least 1 feature"));
@@ -83,7 +83,7 @@ impl Codebook {
             dim,
             lattice,
             weights,
-            relevances: vec![1.0 / dim as f64; dim],
+            relevances: vec![1.0; dim],
             wins: vec![0; m],
         })
     }
@@ -151,9 +151,9 @@ impl Codebook {
             )));
         }
         let sum: f64 = self.relevances.iter().sum();
-        if self.relevances.iter().any(|v| !v.is_finite() || *v < 0.0) || (sum - 1.0).abs() > 1e-6 {
+        if self.relevances.iter().any(|v| !v.is_finite() || *v < 0.0) || sum <= 0.0 {
             return Err(LearnerError::Load(format!(
-                "{what} codebook's relevances are not non-negative weights summing to 1"
+                "{what} codebook's relevances are not finite non-negative weights with a positive sum"
             )));
         }
         Ok(())
@@ -194,7 +194,8 @@ impl Codebook {
         &self.weights
     }
 
-    /// The metric's relevance weights `λ` (non-negative, summing to 1).
+    /// The metric's relevance weights `λ`: all 1 for the plain Euclidean
+    /// metric, non-negative and summing to 1 once set by a relevance rule.
     pub fn relevances(&self) -> &[f64] {
         &self.relevances
     }
@@ -204,6 +205,13 @@ impl Codebook {
     pub fn set_relevances(&mut self, lambda: &[f64]) -> Result<()> {
         self.relevances = normalised_relevances(lambda, self.dim)?;
         Ok(())
+    }
+
+    /// Starts the metric of an adapting relevance rule: `λ_l = 1/n`
+    /// (Sec. 5.1.1 keeps `Σλ = 1`).
+    pub fn use_normalised_relevances(&mut self) {
+        let n = self.dim as f64;
+        self.relevances.iter_mut().for_each(|l| *l = 1.0 / n);
     }
 
     /// Installs weights already known to be valid and normalised.

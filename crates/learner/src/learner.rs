@@ -398,8 +398,11 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             .check()
             .map_err(|m| LearnerError::invalid("relevance", relevance.name("LVQ"), m))?;
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-        let input = View::build(&params.input, "input", &mut rng)?;
+        let mut input = View::build(&params.input, "input", &mut rng)?;
         let output = View::build(&params.output, "output", &mut rng)?;
+        if relevance.adapts() {
+            input.codebook_mut().use_normalised_relevances();
+        }
         let hebbian = HebbianMap::new(input.codebook().len(), output.codebook().len());
         let mv = output.codebook().len();
         Ok(SelfSupervisedLearner {
@@ -428,6 +431,9 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             ));
         }
         self.input.replace_codebook(input, "input")?;
+        if self.relevance.adapts() {
+            self.input.codebook_mut().use_normalised_relevances();
+        }
         self.output.replace_codebook(output, "output")?;
         Ok(self)
     }

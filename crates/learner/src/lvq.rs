@@ -138,6 +138,10 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
             });
         }
         let m = codebook.len();
+        let mut codebook = codebook;
+        if relevance.adapts() {
+            codebook.use_normalised_relevances();
+        }
         Ok(SupervisedLvq {
             codebook,
             labels,

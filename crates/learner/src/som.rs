@@ -18,9 +18,27 @@ pub fn som_update(codebook: &mut Codebook, x: &[f64], bmu: usize, alpha: f64, si
     if alpha == 0.0 {
         return;
     }
-    let mut h = vec![0.0; codebook.len()];
-    nb.fill(codebook.lattice().squared_distances_from(bmu), sigma, &mut h);
-    som_update_with_kernel(codebook, x, alpha, &h);
+    // The kernel depends on the lattice distance only: one evaluation per
+    // distinct distance ("level", 24 on a 7×7 hexagonal sheet).
+    let levels = codebook.lattice().levels();
+    let mut stack = [0.0f64; 64];
+    let mut heap = Vec::new();
+    let table: &mut [f64] = if levels.len() <= stack.len() {
+        &mut stack[..levels.len()]
+    } else {
+        heap.resize(levels.len(), 0.0);
+        &mut heap
+    };
+    for (t, &d) in table.iter_mut().zip(levels) {
+        *t = nb.strength(d, sigma);
+    }
+    for j in 0..codebook.len() {
+        let k = codebook.lattice().levels_from(bmu)[j] as usize;
+        let rate = alpha * table[k];
+        if rate != 0.0 {
+            codebook.move_towards(j, x, rate);
+        }
+    }
 }
 
 /// Eq. 4.7 with the kernel values `h[j] = h^{w^c}(w^j)` already computed

@@ -44,6 +44,10 @@ impl RelevanceRule for AnyRule {
         }
     }
 
+    fn adapts(&self) -> bool {
+        !matches!(self, AnyRule::None)
+    }
+
     fn check(&self) -> Result<(), String> {
         match self {
             AnyRule::None => Ok(()),

@@ -97,6 +97,13 @@ pub trait RelevanceRule: Clone + std::fmt::Debug + Serialize + DeserializeOwned 
     /// terms: `name("LVQ1")` is `"RLVQ1"` for RLVQ, `"FC2LVQ1"` for FC2.
     fn name(&self, base: &str) -> String;
 
+    /// Whether the rule adapts `λ` at all. A learner with an adapting rule
+    /// starts its metric at `λ_l = 1/n` and keeps `Σλ = 1` (Sec. 5.1.1); one
+    /// without keeps the plain Euclidean metric `λ_l = 1` of Sec. 4.3.1.1.
+    fn adapts(&self) -> bool {
+        true
+    }
+
     /// Validates the rule's parameters (called when the learner is built);
     /// the error message names the parameter and its allowed range.
     fn check(&self) -> Result<(), String> {
@@ -116,6 +123,10 @@ pub struct NoRelevance;
 impl RelevanceRule for NoRelevance {
     fn name(&self, base: &str) -> String {
         base.to_string()
+    }
+
+    fn adapts(&self) -> bool {
+        false
     }
 
     fn update(&mut self, _ctx: &RelevanceContext<'_>, _lambda: &mut [f64]) -> bool {

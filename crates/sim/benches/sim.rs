@@ -1,0 +1,99 @@
+//! Criterion benchmarks of the simulated rig (issue targets: 640×480 depth
+//! frame ≤ 15 ms; KUKA push trial without video ≥ 15,000 physics steps/s
+//! including IK; one trial with 30 fps video at 320×240 ≤ 1 s).
+//!
+//! `CARGO_TARGET_DIR=/work/target-sim cargo bench --bench sim`
+
+use std::path::PathBuf;
+
+use afford_sim::camera::Camera;
+use afford_sim::capture::{run_trial, CaptureOptions};
+use afford_sim::physics::{Jittered, Rig};
+use afford_sim::render::RenderScene;
+use afford_sim::scene::Scene;
+use afford_sim::sensor::measure_depth;
+use afford_sim::trial::{simulate_trial, TrialRequest};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+fn scene(name: &str) -> Scene {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(format!("{name}.toml"));
+    Scene::load(p).expect("scene loads")
+}
+
+fn kuka_render_scene(s: &Scene) -> RenderScene {
+    let mut rig = Rig::new(s).expect("rig");
+    let o = s.object("handball").expect("object");
+    rig.place_object(
+        s,
+        o,
+        s.pose("flat_perpendicular").expect("pose"),
+        0.0,
+        Jittered::draw(s, o, 0),
+    );
+    RenderScene::from_rig(&rig, &s.lighting)
+}
+
+fn rendering(c: &mut Criterion) {
+    let s = scene("kuka");
+    let rs = kuka_render_scene(&s);
+    let cam = Camera::from_spec(&s.cameras[0]);
+    let mut g = c.benchmark_group("render");
+    for (w, h) in [(640u32, 480u32), (320, 240)] {
+        let cam = cam.scaled(w, h);
+        g.throughput(Throughput::Elements(u64::from(w * h)));
+        g.bench_function(format!("kinect_depth_{w}x{h}"), |b| {
+            b.iter(|| {
+                let buf = rs.render(&cam, false);
+                measure_depth(&cam, &buf.depth, 1, 0)
+            })
+        });
+    }
+    for (w, h) in [(640u32, 480u32), (320, 240)] {
+        let cam = cam.scaled(w, h);
+        g.throughput(Throughput::Elements(u64::from(w * h)));
+        g.bench_function(format!("colour_{w}x{h}"), |b| b.iter(|| rs.render(&cam, true)));
+    }
+    g.finish();
+}
+
+fn trials(c: &mut Criterion) {
+    let s = scene("kuka");
+    let req = TrialRequest {
+        object: "coffee_box".into(),
+        pose: Some("flat_perpendicular".into()),
+        push: Some("centre".into()),
+        seed: 1,
+    };
+    let steps = simulate_trial(&s, &req).expect("trial").steps.len() as u64;
+    let mut g = c.benchmark_group("trial");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(steps));
+    g.bench_function("kuka_push_physics_and_ik", |b| {
+        b.iter(|| simulate_trial(&s, &req).expect("trial"))
+    });
+    let opts = CaptureOptions {
+        video: true,
+        video_size: Some((320, 240)),
+        depth_before_after: false,
+        background: false,
+    };
+    g.bench_function("kuka_push_with_video_320x240", |b| {
+        b.iter(|| run_trial(&s, &req, &opts).expect("trial"))
+    });
+    let ks = scene("katana");
+    let kreq = TrialRequest {
+        object: "pepsi_can".into(),
+        pose: Some("flat_perpendicular".into()),
+        push: Some("centre".into()),
+        seed: 1,
+    };
+    g.bench_function("katana_push_with_video_320x240", |b| {
+        b.iter(|| run_trial(&ks, &kreq, &opts).expect("trial"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, rendering, trials);
+criterion_main!(benches);

@@ -1,0 +1,365 @@
+//! What the CLI calls: render the scene before a push, or run a whole trial
+//! with its video, each returning sensor output and ground truth as separate
+//! values (perception takes only [`TrialSensors`] / [`PrePush::frames`]).
+
+use crate::camera::Camera;
+use crate::error::Result;
+use crate::physics::Rig;
+use crate::render::{RenderBuffers, RenderScene};
+use crate::scene::{Scene, SensorModel};
+use crate::sensor::{sensor_frames, Frames};
+use crate::trial::{build_rig, prepare, simulate, GroundTruth, TrialRequest};
+
+/// Per-pixel instance ids of one rendered image (ground truth): 0 nothing,
+/// 1 table, 2 rail, 3 arm, 4 object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceMask {
+    /// Camera name.
+    pub camera: String,
+    /// Time (s).
+    pub t: f32,
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Row-major ids.
+    pub data: Vec<u8>,
+}
+
+impl InstanceMask {
+    fn from_buffers(camera: &Camera, t: f32, b: &RenderBuffers) -> Self {
+        InstanceMask {
+            camera: camera.name.clone(),
+            t,
+            width: b.width,
+            height: b.height,
+            data: b.instance.clone(),
+        }
+    }
+
+    /// Number of pixels showing the object.
+    pub fn object_pixels(&self) -> usize {
+        self.data
+            .iter()
+            .filter(|&&i| i == crate::physics::instance_id(crate::physics::Role::Object(0)))
+            .count()
+    }
+}
+
+/// Pre-push capture: sensor frames of the depth camera (and of the video
+/// camera if it is another one), plus ground truth.
+#[derive(Clone, Debug)]
+pub struct PrePush {
+    /// Sensor output, depth camera first.
+    pub frames: Vec<Frames>,
+    /// Ground truth (never for perception).
+    pub truth: PrePushTruth,
+}
+
+/// Ground truth of a pre-push capture.
+#[derive(Clone, Debug)]
+pub struct PrePushTruth {
+    /// Object name.
+    pub object: String,
+    /// Pose name.
+    pub pose: String,
+    /// Object position after settling (world, m).
+    pub position: [f32; 3],
+    /// Object orientation `[x, y, z, w]` after settling.
+    pub orientation: [f32; 4],
+    /// The seeded perturbation.
+    pub jitter: crate::physics::Jittered,
+    /// Instance masks, one per frame, same order.
+    pub masks: Vec<InstanceMask>,
+}
+
+/// Options of a trial capture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureOptions {
+    /// Record video frames (at the scene's `timing.video_fps`) with the video camera.
+    pub video: bool,
+    /// Video resolution; `None` = the camera's own.
+    pub video_size: Option<(u32, u32)>,
+    /// Render the depth camera before and after the push.
+    pub depth_before_after: bool,
+    /// Render the empty scene (arm at the push start, no object) with the
+    /// still cameras: the pre-learned background image of the thesis's
+    /// tracker (Sec. 6.2.2.1 uses background subtraction).
+    pub background: bool,
+}
+
+impl Default for CaptureOptions {
+    fn default() -> Self {
+        CaptureOptions {
+            video: true,
+            video_size: None,
+            depth_before_after: true,
+            background: true,
+        }
+    }
+}
+
+/// Sensor output of a trial — what perception may use.
+#[derive(Clone, Debug, Default)]
+pub struct TrialSensors {
+    /// The empty scene (no object, arm at the push start) from the still
+    /// cameras, if requested.
+    pub background: Vec<Frames>,
+    /// Depth camera (and video camera if different) before the push.
+    pub before: Vec<Frames>,
+    /// The same after the object came to rest (or the trial stopped).
+    pub after: Vec<Frames>,
+    /// Video frames from the push start to the end of the trial; RGB, plus depth
+    /// when the video camera measures depth (Kinect).
+    pub video: Vec<Frames>,
+}
+
+/// Ground truth of a trial with its instance masks.
+#[derive(Clone, Debug)]
+pub struct TrialTruth {
+    /// Per-step object pose, contact interval, outcome.
+    pub ground: GroundTruth,
+    /// Masks of the `before` frames.
+    pub before_masks: Vec<InstanceMask>,
+    /// Masks of the `after` frames.
+    pub after_masks: Vec<InstanceMask>,
+    /// Masks of the video frames.
+    pub video_masks: Vec<InstanceMask>,
+}
+
+/// A captured trial: sensors and ground truth kept apart.
+#[derive(Clone, Debug)]
+pub struct Trial {
+    /// Sensor output.
+    pub sensors: TrialSensors,
+    /// Ground truth.
+    pub truth: TrialTruth,
+}
+
+fn still_cameras(scene: &Scene) -> Vec<Camera> {
+    let mut v = vec![Camera::from_spec(&scene.cameras[scene.depth_camera])];
+    if scene.video_camera != scene.depth_camera {
+        v.push(Camera::from_spec(&scene.cameras[scene.video_camera]));
+    }
+    v
+}
+
+/// Frame-number space of the noise streams (before, after, video).
+const BEFORE: u64 = 1 << 40;
+const AFTER: u64 = 2 << 40;
+const BACKGROUND: u64 = 3 << 40;
+
+/// Renders the still cameras on the empty table with the arm at the push
+/// start (no object): the background image a real rig records once.
+pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
+    let p = prepare(scene, req)?;
+    let (rig, _) = build_rig(scene, &p, false)?;
+    Ok(capture_stills(&rig, scene, &still_cameras(scene), 0.0, req.seed, BACKGROUND).0)
+}
+
+fn capture_stills(
+    rig: &Rig,
+    scene: &Scene,
+    cams: &[Camera],
+    t: f32,
+    seed: u64,
+    base: u64,
+) -> (Vec<Frames>, Vec<InstanceMask>) {
+    let rs = RenderScene::from_rig(rig, &scene.lighting);
+    let mut frames = Vec::new();
+    let mut masks = Vec::new();
+    for (i, cam) in cams.iter().enumerate() {
+        let b = rs.render(cam, true);
+        let partner = cam.stereo_partner().map(|p| rs.render(&p, false));
+        frames.push(sensor_frames(
+            cam,
+            &b,
+            partner.as_ref().map(|p| p.depth.as_slice()),
+            t,
+            seed,
+            base + i as u64,
+        ));
+        masks.push(InstanceMask::from_buffers(cam, t, &b));
+    }
+    (frames, masks)
+}
+
+/// Places the object, lets it settle with the arm at the push start, and
+/// renders the depth camera (and the video camera): thesis Sec. 6.2, "when
+/// objects were placed in the scene, images were taken ... prior to interaction".
+pub fn render_pre_push(scene: &Scene, req: &TrialRequest) -> Result<PrePush> {
+    let p = prepare(scene, req)?;
+    let (mut rig, _) = build_rig(scene, &p, true)?;
+    let steps = (scene.timing.settle / scene.physics.dt).round() as usize;
+    for _ in 0..steps {
+        rig.step();
+    }
+    let t = steps as f32 * scene.physics.dt;
+    let (frames, masks) = capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BEFORE);
+    let pose = rig.object_pose().unwrap_or(rapier3d::prelude::Pose::IDENTITY);
+    let q = pose.rotation;
+    Ok(PrePush {
+        frames,
+        truth: PrePushTruth {
+            object: req.object.clone(),
+            pose: p.pose_name,
+            position: pose.translation.to_array(),
+            orientation: [q.x, q.y, q.z, q.w],
+            jitter: p.jitter,
+            masks,
+        },
+    })
+}
+
+/// Runs one push trial: settle, depth before, push with video, wait for rest,
+/// depth after. The trial's [`crate::trial::Outcome`] says whether the object
+/// was touched and stayed on the table.
+pub fn run_trial(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions) -> Result<Trial> {
+    let stills = still_cameras(scene);
+    let mut video_cam = Camera::from_spec(&scene.cameras[scene.video_camera]);
+    if let Some((w, h)) = opts.video_size {
+        video_cam = video_cam.scaled(w.max(1), h.max(1));
+    }
+    let video_has_depth = !matches!(video_cam.sensor, SensorModel::Colour | SensorModel::Stereo { .. });
+    let background = if opts.background {
+        render_background(scene, req)?
+    } else {
+        Vec::new()
+    };
+    let mut before = (Vec::new(), Vec::new());
+    let mut video = Vec::new();
+    let mut video_masks = Vec::new();
+    let (ground, rig) = simulate(
+        scene,
+        req,
+        true,
+        |rig, t| {
+            if opts.depth_before_after {
+                before = capture_stills(rig, scene, &stills, t, req.seed, BEFORE);
+            }
+        },
+        |rig, t, index| {
+            if !opts.video {
+                return;
+            }
+            let rs = RenderScene::from_rig(rig, &scene.lighting);
+            let b = rs.render(&video_cam, true);
+            let mut f = sensor_frames(&video_cam, &b, None, t, req.seed, index as u64);
+            if !video_has_depth {
+                f.depth = None;
+            }
+            video.push(f);
+            video_masks.push(InstanceMask::from_buffers(&video_cam, t, &b));
+        },
+    )?;
+    let after = if opts.depth_before_after {
+        let t = ground.last().map_or(0.0, |s| s.t);
+        capture_stills(&rig, scene, &stills, t, req.seed, AFTER)
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    Ok(Trial {
+        sensors: TrialSensors {
+            background,
+            before: before.0,
+            after: after.0,
+            video,
+        },
+        truth: TrialTruth {
+            ground,
+            before_masks: before.1,
+            after_masks: after.1,
+            video_masks,
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::tests::scene_path;
+    use crate::trial::Outcome;
+
+    #[test]
+    fn pre_push_frames_show_the_object() {
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let req = TrialRequest {
+            object: "pepsi_can".into(),
+            pose: None,
+            push: None,
+            seed: 5,
+        };
+        let pre = render_pre_push(&s, &req).unwrap();
+        assert_eq!(pre.frames.len(), 2);
+        let bb = &pre.frames[0];
+        assert_eq!(bb.camera.name, "bumblebee");
+        assert!(bb.intensity.is_some() && bb.colour.is_none() && bb.depth.is_some());
+        let flea = &pre.frames[1];
+        assert!(flea.colour.is_some() && flea.depth.is_none());
+        for m in &pre.truth.masks {
+            assert!(m.object_pixels() > 200, "{}: {}", m.camera, m.object_pixels());
+        }
+    }
+
+    #[test]
+    fn trial_video_has_a_frame_per_thirtieth_and_masks() {
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let req = TrialRequest {
+            object: "pepsi_can".into(),
+            pose: Some("flat_perpendicular".into()),
+            push: Some("centre".into()),
+            seed: 1,
+        };
+        let opts = CaptureOptions {
+            video: true,
+            video_size: Some((160, 120)),
+            depth_before_after: true,
+            background: true,
+        };
+        let t = run_trial(&s, &req, &opts).unwrap();
+        assert_eq!(t.truth.ground.outcome, Outcome::Completed);
+        let n = t.sensors.video.len();
+        let dur = t.truth.ground.last().unwrap().t - t.truth.ground.push_start;
+        assert!((n as f32 - dur * 30.0).abs() <= 2.0, "{n} frames for {dur} s");
+        assert_eq!(t.truth.video_masks.len(), n);
+        assert_eq!(t.sensors.before.len(), 2);
+        // The background differs from the pre-push image where the object is;
+        // the table elsewhere is unchanged (the arm may have settled slightly).
+        let (bg, pre) = (
+            t.sensors.background[1].colour.as_ref().unwrap(),
+            t.sensors.before[1].colour.as_ref().unwrap(),
+        );
+        let mask = &t.truth.before_masks[1];
+        let (mut differ_elsewhere, mut differ_on_object, mut table) = (0, 0, 0);
+        for (i, (a, b)) in bg.pixels().zip(pre.pixels()).enumerate() {
+            table += usize::from(mask.data[i] == 1);
+            if a != b {
+                match mask.data[i] {
+                    4 => differ_on_object += 1,
+                    1 => differ_elsewhere += 1,
+                    _ => {}
+                }
+            }
+        }
+        assert!(differ_on_object > 1000, "{differ_on_object}");
+        assert!(
+            differ_elsewhere < table / 50,
+            "{differ_elsewhere} of {table} table pixels differ"
+        );
+        assert_eq!(t.sensors.after.len(), 2);
+        // The object is visible in every video frame's mask, and moves in the image.
+        assert!(t.truth.video_masks.iter().all(|m| m.object_pixels() > 20));
+        let centroid = |m: &InstanceMask| {
+            let (mut sx, mut n) = (0usize, 0usize);
+            for (i, &id) in m.data.iter().enumerate() {
+                if id == 4 {
+                    sx += i % m.width as usize;
+                    n += 1;
+                }
+            }
+            sx as f32 / n.max(1) as f32
+        };
+        let moved = (centroid(&t.truth.video_masks[0]) - centroid(&t.truth.video_masks[n - 1])).abs();
+        assert!(moved > 5.0, "object moved {moved} px in the video");
+    }
+}

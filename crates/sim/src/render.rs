@@ -1,0 +1,786 @@
+//! Ray-cast rendering of the rig: depth, instance ids and shaded colour.
+//!
+//! Every pixel's ray is cast (parry3d) against the colliders of the table,
+//! rails, arm and object; the nearest hit gives the depth along the optical
+//! axis, the instance id, and — for colour — the surface colour from a
+//! procedural texture evaluated in the hit shape's *own* frame (so stripes,
+//! labels and checkers move with a rolling object, thesis Sec. 6.2.2.5), shaded
+//! with a Lambertian term and ambient light. The arm is rendered like any other
+//! body and occludes what is behind it.
+//!
+//! Rows are rendered in parallel with rayon; each pixel depends only on the
+//! scene, so the result does not depend on the number of threads. Per-shape
+//! screen rectangles (the projected bounding box) cull the candidates of each
+//! pixel.
+
+use parry3d::query::Ray;
+use parry3d::shape::TypedShape;
+use rapier3d::prelude::*;
+use rayon::prelude::*;
+
+use crate::camera::Camera;
+use crate::catalogue::{Pattern, Texture};
+use crate::physics::{instance_id, Rig, Role};
+use crate::scene::Lighting;
+
+/// How a surface is coloured.
+#[derive(Clone, Debug)]
+pub enum Material {
+    /// Wood-grain table laminate (`dark` = rails).
+    Wood {
+        /// Use the darker edge-wood tone.
+        dark: bool,
+    },
+    /// One colour (linear 0–1).
+    Solid([f32; 3]),
+    /// A catalogue texture fixed to the shape.
+    Textured(Texture),
+}
+
+/// One shape to render.
+#[derive(Clone)]
+pub struct RenderItem {
+    /// The shape (rapier collider shape).
+    pub shape: SharedShape,
+    /// Its world pose.
+    pub pose: Pose,
+    /// What it is.
+    pub role: Role,
+    /// How it is coloured.
+    pub material: Material,
+}
+
+/// A snapshot of everything visible.
+#[derive(Clone)]
+pub struct RenderScene {
+    /// Items.
+    pub items: Vec<RenderItem>,
+    /// Unit direction towards the light.
+    pub light: Vector,
+    /// Ambient fraction.
+    pub ambient: f32,
+}
+
+/// Raw render output (noise-free, ground truth).
+#[derive(Clone, Debug)]
+pub struct RenderBuffers {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Depth along the optical axis (m); `f32::INFINITY` where nothing is hit.
+    pub depth: Vec<f32>,
+    /// Instance id per pixel (0 = nothing; see [`instance_id`]).
+    pub instance: Vec<u8>,
+    /// sRGB colour, 3 bytes per pixel, if requested.
+    pub rgb: Option<Vec<u8>>,
+}
+
+/// Background colour where no surface is hit (the floor far below, dark).
+const BACKGROUND: [u8; 3] = [58, 60, 66];
+
+impl RenderScene {
+    /// Snapshot of a rig's current state.
+    pub fn from_rig(rig: &Rig, lighting: &Lighting) -> RenderScene {
+        let mut items = Vec::new();
+        for (h, role) in rig.colliders_with_roles() {
+            let Some(c) = rig.world.colliders.get(h) else { continue };
+            let material = match role {
+                Role::Table => Material::Wood { dark: false },
+                Role::Rail => Material::Wood { dark: true },
+                Role::Arm(i) => Material::Solid(rig.arm.colliders[i].colour),
+                Role::Object(_) => match &rig.object {
+                    Some(o) => Material::Textured(o.spec.texture.clone()),
+                    None => Material::Solid([0.5; 3]),
+                },
+            };
+            items.push(RenderItem {
+                shape: c.shared_shape().clone(),
+                pose: *c.position(),
+                role,
+                material,
+            });
+        }
+        RenderScene {
+            items,
+            light: Vector::from(lighting.direction).normalize(),
+            ambient: lighting.ambient,
+        }
+    }
+
+    /// Keeps only the items whose role passes `keep`.
+    pub fn retain(&mut self, keep: impl Fn(Role) -> bool) {
+        self.items.retain(|i| keep(i.role));
+    }
+
+    /// Renders depth and instance ids, and colour if `colour` is set.
+    pub fn render(&self, camera: &Camera, colour: bool) -> RenderBuffers {
+        let w = camera.intrinsics.width as usize;
+        let h = camera.intrinsics.height as usize;
+        let c2w = camera.camera_to_world;
+        let eye = camera.eye();
+        // Culling data per item: the convex hull of its projected world bounding
+        // box (None if a corner is behind the camera: then it may cover any
+        // pixel), its row range, and its bounding box's distance from the eye.
+        struct Cull {
+            hull: Option<Vec<(f32, f32)>>,
+            rows: (i32, i32),
+            dmin: f32,
+        }
+        let o = eye.to_array();
+        let culls: Vec<Cull> = self
+            .items
+            .iter()
+            .map(|it| {
+                let aabb = it.shape.compute_aabb(&it.pose);
+                let (mn, mx) = (aabb.mins.to_array(), aabb.maxs.to_array());
+                let dmin = (0..3)
+                    .map(|a| (mn[a] - o[a]).max(0.0).max(o[a] - mx[a]).powi(2))
+                    .sum::<f32>()
+                    .sqrt();
+                let mut pts = Vec::with_capacity(8);
+                for k in 0..8 {
+                    let p = Vector::new(
+                        if k & 1 == 0 { mn[0] } else { mx[0] },
+                        if k & 2 == 0 { mn[1] } else { mx[1] },
+                        if k & 4 == 0 { mn[2] } else { mx[2] },
+                    );
+                    match camera.project(p) {
+                        Some((u, v, _)) => pts.push((u, v)),
+                        None => {
+                            return Cull {
+                                hull: None,
+                                rows: (0, h as i32 - 1),
+                                dmin,
+                            }
+                        }
+                    }
+                }
+                let v0 = pts.iter().map(|p| p.1).fold(f32::MAX, f32::min);
+                let v1 = pts.iter().map(|p| p.1).fold(f32::MIN, f32::max);
+                Cull {
+                    hull: Some(convex_hull(pts)),
+                    rows: (v0.floor() as i32 - 1, v1.ceil() as i32 + 1),
+                    dmin,
+                }
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..self.items.len()).collect();
+        order.sort_by(|&a, &b| culls[a].dmin.total_cmp(&culls[b].dmin));
+        let inv: Vec<Pose> = self.items.iter().map(|it| it.pose.inverse()).collect();
+        let mut depth = vec![f32::INFINITY; w * h];
+        let mut instance = vec![0u8; w * h];
+        let mut rgb = if colour { Some(vec![0u8; w * h * 3]) } else { None };
+        let fwd = c2w.rotation * Vector::Z;
+        let k = &camera.intrinsics;
+        let col_x = c2w.rotation * Vector::X;
+        let col_y = c2w.rotation * Vector::Y;
+        let want_colour = colour;
+        let render_row = |v: usize, drow: &mut [f32], irow: &mut [u8], mut crow: Option<&mut [u8]>| {
+            // Candidates of this row with their pixel interval, nearest first.
+            let vf = v as f32;
+            let cands: Vec<(usize, f32, f32, f32)> = order
+                .iter()
+                .filter_map(|&i| {
+                    let c = &culls[i];
+                    if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
+                        return None;
+                    }
+                    let (u0, u1) = match &c.hull {
+                        None => (f32::MIN, f32::MAX),
+                        Some(hull) => hull_row_interval(hull, vf)?,
+                    };
+                    Some((i, u0 - 1.0, u1 + 1.0, c.dmin))
+                })
+                .collect();
+            // World ray direction of pixel (u, v) is base + u·step (unnormalised).
+            let base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
+            let step = col_x / k.fx;
+            for u in 0..w {
+                let uf = u as f32;
+                let dir = (base + step * uf).normalize();
+                let ray = Ray::new(eye, dir);
+                let mut best_t = f32::MAX;
+                let mut best: Option<(usize, Vector)> = None;
+                for &(i, u0, u1, dmin) in &cands {
+                    if dmin >= best_t {
+                        break;
+                    }
+                    if uf < u0 || uf > u1 {
+                        continue;
+                    }
+                    let local = ray.transform_by(&inv[i]);
+                    let shape = &self.items[i].shape;
+                    if let TypedShape::Cylinder(c) = shape.as_typed_shape() {
+                        // parry's cylinder cast is GJK-based; the analytic
+                        // intersection of the same cylinder is several times faster.
+                        if let Some((toi, n)) = ray_cylinder(&local, c.half_height, c.radius, best_t) {
+                            best_t = toi;
+                            best = Some((i, n));
+                        }
+                    } else if want_colour {
+                        if let Some(hit) = shape.cast_local_ray_and_get_normal(&local, best_t, true) {
+                            if hit.time_of_impact < best_t {
+                                best_t = hit.time_of_impact;
+                                best = Some((i, hit.normal));
+                            }
+                        }
+                    } else if let Some(toi) = shape.cast_local_ray(&local, best_t, true) {
+                        if toi < best_t {
+                            best_t = toi;
+                            best = Some((i, Vector::ZERO));
+                        }
+                    }
+                }
+                if let Some((i, n_local)) = best {
+                    drow[u] = best_t * dir.dot(fwd);
+                    irow[u] = instance_id(self.items[i].role);
+                    if let Some(c) = crow.as_deref_mut() {
+                        let p_world = eye + dir * best_t;
+                        let p_local = inv[i].transform_point(p_world);
+                        let n_world = self.items[i].pose.rotation * n_local;
+                        let albedo = self.albedo(i, p_local, p_world);
+                        let lambert = n_world.dot(self.light).max(0.0);
+                        let shade = self.ambient + (1.0 - self.ambient) * lambert;
+                        for ch in 0..3 {
+                            c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                        }
+                    }
+                } else if let Some(c) = crow.as_deref_mut() {
+                    c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                }
+            }
+        };
+        match rgb.as_mut() {
+            Some(rgb) => depth
+                .par_chunks_mut(w)
+                .zip(instance.par_chunks_mut(w))
+                .zip(rgb.par_chunks_mut(3 * w))
+                .enumerate()
+                .for_each(|(v, ((d, i), c))| render_row(v, d, i, Some(c))),
+            None => depth
+                .par_chunks_mut(w)
+                .zip(instance.par_chunks_mut(w))
+                .enumerate()
+                .for_each(|(v, (d, i))| render_row(v, d, i, None)),
+        }
+        RenderBuffers {
+            width: w as u32,
+            height: h as u32,
+            depth,
+            instance,
+            rgb,
+        }
+    }
+
+    fn albedo(&self, k: usize, p_local: Vector, p_world: Vector) -> [f32; 3] {
+        let it = &self.items[k];
+        match &it.material {
+            Material::Wood { dark } => wood(p_world, *dark),
+            Material::Solid(c) => *c,
+            Material::Textured(t) => {
+                let (u, v) = surface_uv(it.shape.as_typed_shape(), p_local);
+                texture(t, u, v)
+            }
+        }
+    }
+}
+
+/// Analytic first intersection of a ray (in the cylinder's frame) with a
+/// solid cylinder of axis y, `|y| ≤ half_height`, `x² + z² ≤ radius²`, before
+/// `max_t`: time of impact (in units of the ray direction) and outward normal.
+pub fn ray_cylinder(ray: &Ray, half_height: f32, radius: f32, max_t: f32) -> Option<(f32, Vector)> {
+    let (o, d) = (ray.origin, ray.dir);
+    let r2 = radius * radius;
+    if o.x * o.x + o.z * o.z <= r2 && o.y.abs() <= half_height {
+        return Some((0.0, Vector::ZERO));
+    }
+    let mut best: Option<(f32, Vector)> = None;
+    let mut consider = |t: f32, n: Vector| {
+        if t >= 0.0 && t < max_t && best.is_none_or(|b| t < b.0) {
+            best = Some((t, n));
+        }
+    };
+    // Side: (ox + t dx)² + (oz + t dz)² = r².
+    let a = d.x * d.x + d.z * d.z;
+    if a > 1e-12 {
+        let b = o.x * d.x + o.z * d.z;
+        let c = o.x * o.x + o.z * o.z - r2;
+        let disc = b * b - a * c;
+        if disc >= 0.0 {
+            let t = (-b - disc.sqrt()) / a;
+            let y = o.y + t * d.y;
+            if y.abs() <= half_height {
+                let p = o + d * t;
+                consider(t, Vector::new(p.x, 0.0, p.z) / radius);
+            }
+        }
+    }
+    // Caps.
+    if d.y.abs() > 1e-12 {
+        for s in [-1.0f32, 1.0] {
+            let t = (s * half_height - o.y) / d.y;
+            let p = o + d * t;
+            if p.x * p.x + p.z * p.z <= r2 {
+                consider(t, Vector::new(0.0, s, 0.0));
+            }
+        }
+    }
+    best
+}
+
+/// Convex hull (counter-clockwise in image coordinates) of points, by
+/// Andrew's monotone chain.
+fn convex_hull(mut pts: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    let mut hull: Vec<(f32, f32)> = Vec::with_capacity(2 * pts.len());
+    for &p in pts.iter().chain(pts.iter().rev().skip(1)) {
+        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    hull.pop();
+    hull
+}
+
+/// Horizontal extent `[u0, u1]` of a convex polygon on the image row `y`,
+/// or `None` if the row misses it.
+fn hull_row_interval(hull: &[(f32, f32)], y: f32) -> Option<(f32, f32)> {
+    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+    let n = hull.len();
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let (ymin, ymax) = (a.1.min(b.1), a.1.max(b.1));
+        // Half a pixel of margin so rays through pixel centres are never culled wrongly.
+        if y < ymin - 0.5 || y > ymax + 0.5 {
+            continue;
+        }
+        let x = if (b.1 - a.1).abs() < 1e-6 {
+            lo = lo.min(a.0.min(b.0));
+            hi = hi.max(a.0.max(b.0));
+            continue;
+        } else {
+            let t = ((y - a.1) / (b.1 - a.1)).clamp(0.0, 1.0);
+            a.0 + t * (b.0 - a.0)
+        };
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    if n == 1 && (y - hull[0].1).abs() <= 0.5 {
+        return Some((hull[0].0, hull[0].0));
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Surface coordinates (u, v) ∈ [0, 1)² of a point on a shape, in the shape's
+/// own frame: around-axis angle and height for cylinders (rapier: axis y) and
+/// capsules (axis z), longitude/latitude for balls, per-face coordinates for
+/// cuboids.
+pub fn surface_uv(shape: TypedShape<'_>, p: Vector) -> (f32, f32) {
+    use std::f32::consts::{PI, TAU};
+    match shape {
+        TypedShape::Cuboid(c) => {
+            let h = c.half_extents;
+            let r = [p.x / h.x, p.y / h.y, p.z / h.z];
+            let k = (0..3).max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs())).unwrap_or(0);
+            let (a, b) = match k {
+                0 => (1, 2),
+                1 => (0, 2),
+                _ => (0, 1),
+            };
+            let u = (r[a] + 1.0) / 2.0;
+            let v = (r[b] + 1.0) / 2.0;
+            // Offset opposite faces so the object does not look the same upside down.
+            (if r[k] < 0.0 { 1.0 - u } else { u }, v)
+        }
+        TypedShape::Cylinder(c) => {
+            let u = (p.z.atan2(p.x) / TAU + 0.5).fract();
+            if p.y.abs() >= c.half_height * 0.999 {
+                let rr = (p.x * p.x + p.z * p.z).sqrt() / c.radius;
+                (u, 0.5 * rr)
+            } else {
+                (u, (p.y / c.half_height + 1.0) / 2.0)
+            }
+        }
+        TypedShape::Ball(b) => {
+            let u = (p.z.atan2(p.x) / TAU + 0.5).fract();
+            let v = (p.y / b.radius).clamp(-1.0, 1.0).acos() / PI;
+            (u, v)
+        }
+        TypedShape::Capsule(c) => {
+            let u = (p.y.atan2(p.x) / TAU + 0.5).fract();
+            let half = c.half_height() + c.radius;
+            (u, (p.z / half + 1.0) / 2.0)
+        }
+        _ => (0.5, 0.5),
+    }
+}
+
+fn srgb(c: [u8; 3]) -> [f32; 3] {
+    [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0]
+}
+
+/// Evaluates a catalogue texture at surface coordinates (u, v).
+pub fn texture(t: &Texture, u: f32, v: f32) -> [f32; 3] {
+    let n = t.count as f32;
+    let p = srgb(t.primary);
+    let s = srgb(t.secondary);
+    match t.pattern {
+        Pattern::Plain => p,
+        Pattern::Stripes => {
+            if ((u * n).floor() as i64) % 2 == 0 {
+                p
+            } else {
+                s
+            }
+        }
+        Pattern::Checker => {
+            if ((u * n).floor() as i64 + (v * n).floor() as i64) % 2 == 0 {
+                p
+            } else {
+                s
+            }
+        }
+        Pattern::Label => {
+            if (0.3..0.7).contains(&v) {
+                let block = (u * n * 4.0).floor() as i64;
+                let text_line = (v - 0.5).abs() < 0.07;
+                if text_line && block % 3 != 2 {
+                    [p[0] * 0.45, p[1] * 0.45, p[2] * 0.45]
+                } else {
+                    s
+                }
+            } else if u < 1.0 / (2.0 * n) {
+                // A seam mark so a rotation of the label is always visible.
+                s
+            } else {
+                p
+            }
+        }
+    }
+}
+
+fn hash2(x: i32, y: i32) -> f32 {
+    let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841);
+    h ^= h >> 13;
+    h = h.wrapping_mul(0x85eb_ca6b);
+    h ^= h >> 16;
+    (h & 0xffff) as f32 / 65535.0
+}
+
+fn value_noise(x: f32, y: f32) -> f32 {
+    let (xi, yi) = (x.floor() as i32, y.floor() as i32);
+    let (fx, fy) = (x - x.floor(), y - y.floor());
+    let s = |t: f32| t * t * (3.0 - 2.0 * t);
+    let (sx, sy) = (s(fx), s(fy));
+    let a = hash2(xi, yi) + (hash2(xi + 1, yi) - hash2(xi, yi)) * sx;
+    let b = hash2(xi, yi + 1) + (hash2(xi + 1, yi + 1) - hash2(xi, yi + 1)) * sx;
+    a + (b - a) * sy
+}
+
+/// Texels per metre of the cached wood texture (4 mm texels, bilinear).
+const WOOD_RES: usize = 250;
+/// The cached tile covers this many metres square and repeats beyond.
+const WOOD_TILE_M: f32 = 1.5;
+
+/// Wood-grain laminate, sampled from a cached periodic tile of
+/// [`wood_procedural`] (4 mm texels, 8-bit, 420 kB so it stays in cache),
+/// bilinearly interpolated.
+pub fn wood(p: Vector, dark: bool) -> [f32; 3] {
+    static TILE: std::sync::OnceLock<Vec<[u8; 3]>> = std::sync::OnceLock::new();
+    let n = (WOOD_RES as f32 * WOOD_TILE_M) as usize;
+    let tile = TILE.get_or_init(|| {
+        (0..n * n)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = ((i % n) as f32 / WOOD_RES as f32, (i / n) as f32 / WOOD_RES as f32);
+                wood_procedural(Vector::new(x, y, 0.0), false).map(|c| (c * 255.0).round().clamp(0.0, 255.0) as u8)
+            })
+            .collect()
+    });
+    // Offset so both scenes' tables (x in [-0.2, 1.2], y in [-0.7, 0.7] m) fit
+    // in one tile without a seam.
+    let wrap = |v: f32| {
+        let t = v / WOOD_TILE_M;
+        (t - t.floor()) * n as f32
+    };
+    let (fx, fy) = (wrap(p.x + 0.2), wrap(p.y + 0.72));
+    let (x0, y0) = (fx as usize % n, fy as usize % n);
+    let (x1, y1) = ((x0 + 1) % n, (y0 + 1) % n);
+    let (tx, ty) = (fx - fx.floor(), fy - fy.floor());
+    let texel = |x: usize, y: usize| tile[y * n + x];
+    let (a, b, c00, d) = (texel(x0, y0), texel(x1, y0), texel(x0, y1), texel(x1, y1));
+    let mut c = [0.0f32; 3];
+    for k in 0..3 {
+        let top = a[k] as f32 + (b[k] as f32 - a[k] as f32) * tx;
+        let bottom = c00[k] as f32 + (d[k] as f32 - c00[k] as f32) * tx;
+        c[k] = (top + (bottom - top) * ty) / 255.0;
+    }
+    if dark {
+        [c[0] * 0.55, c[1] * 0.5, c[2] * 0.45]
+    } else {
+        c
+    }
+}
+
+/// Wood-grain laminate: bands along world x whose phase wanders with value
+/// noise, plus fine fibre noise (thesis Sec. 6.1.1.3: "a flat table with a
+/// wooden laminate surface").
+pub fn wood_procedural(p: Vector, dark: bool) -> [f32; 3] {
+    let warp = 0.6 * value_noise(p.x * 4.0, p.y * 9.0) + 0.25 * value_noise(p.x * 11.0, p.y * 23.0);
+    let g = ((p.y * 26.0 + warp * 3.0) * std::f32::consts::TAU).sin() * 0.5 + 0.5;
+    let fibre = value_noise(p.x * 180.0, p.y * 900.0);
+    let t = (0.7 * g * g + 0.3 * fibre).clamp(0.0, 1.0);
+    let (light, darkc) = if dark {
+        ([0.42, 0.27, 0.15], [0.30, 0.18, 0.10])
+    } else {
+        ([0.74, 0.56, 0.36], [0.58, 0.41, 0.24])
+    };
+    [
+        light[0] + (darkc[0] - light[0]) * t,
+        light[1] + (darkc[1] - light[1]) * t,
+        light[2] + (darkc[2] - light[2]) * t,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::tests::scene_path;
+    use crate::scene::Scene;
+
+    #[test]
+    fn bare_table_depth_is_the_analytic_plane_depth() {
+        for scene in ["katana", "kuka"] {
+            let s = Scene::load(scene_path(scene)).unwrap();
+            let rig = Rig::new(&s).unwrap();
+            let mut rs = RenderScene::from_rig(&rig, &s.lighting);
+            rs.retain(|r| r == Role::Table);
+            let cam = Camera::from_spec(&s.cameras[s.depth_camera]);
+            let out = rs.render(&cam, false);
+            let (w, h) = (out.width as usize, out.height as usize);
+            let eye = cam.eye();
+            let rot = cam.camera_to_world.rotation;
+            let mut checked = 0;
+            let mut max_err = 0.0f64;
+            for v in 0..h {
+                for u in 0..w {
+                    // Analytic: ray o + t d meets z = 0 at t = -o_z/d_z; depth = t·(d·f), in f64.
+                    let dc = cam.pixel_dir_camera(u as f32, v as f32);
+                    let d = rot * dc;
+                    let (dx, dy, dz) = (d.x as f64, d.y as f64, d.z as f64);
+                    let n = (dx * dx + dy * dy + dz * dz).sqrt();
+                    let t = -(eye.z as f64) / (dz / n);
+                    let hx = eye.x as f64 + t * dx / n;
+                    let hy = eye.y as f64 + t * dy / n;
+                    let on_table = (hx - s.table.centre[0] as f64).abs() < s.table.size[0] as f64 / 2.0 - 1e-3
+                        && (hy - s.table.centre[1] as f64).abs() < s.table.size[1] as f64 / 2.0 - 1e-3;
+                    let got = out.depth[v * w + u];
+                    if dz < 0.0 && on_table {
+                        let z = t / n; // depth along the optical axis: dc has z = 1
+                        max_err = max_err.max((got as f64 - z).abs());
+                        checked += 1;
+                        assert_eq!(out.instance[v * w + u], 1);
+                    }
+                }
+            }
+            assert!(checked > w * h / 2, "{scene}: only {checked} table pixels");
+            assert!(max_err <= 1e-6, "{scene}: max depth error {max_err} m");
+        }
+    }
+
+    #[test]
+    fn object_and_arm_appear_and_occlude() {
+        let s = Scene::load(scene_path("kuka")).unwrap();
+        let mut rig = Rig::new(&s).unwrap();
+        let o = s.object("handball").unwrap();
+        rig.place_object(
+            &s,
+            o,
+            s.pose("flat_perpendicular").unwrap(),
+            0.0,
+            crate::physics::Jittered::draw(&s, o, 0),
+        );
+        let cam = Camera::from_spec(&s.cameras[0]).scaled(160, 120);
+        let out = RenderScene::from_rig(&rig, &s.lighting).render(&cam, true);
+        let count = |id: u8| out.instance.iter().filter(|&&i| i == id).count();
+        assert!(count(4) > 50, "ball pixels {}", count(4));
+        assert!(count(3) > 50, "arm pixels {}", count(3));
+        assert!(count(2) > 10, "rail pixels {}", count(2));
+        // The ball's centre pixel is nearer than the table would be there.
+        let (u, v, z) = cam
+            .project(Vector::new(s.object_start[0], s.object_start[1], 0.08))
+            .unwrap();
+        let i = v.round() as usize * 160 + u.round() as usize;
+        assert_eq!(out.instance[i], 4);
+        assert!(out.depth[i] < z);
+    }
+
+    #[test]
+    fn arm_occludes_the_table() {
+        // Seen from the stereo camera above the start position, every arm pixel
+        // over the table is nearer than the table plane along its ray.
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let rig = Rig::new(&s).unwrap();
+        let cam = Camera::from_spec(&s.cameras[s.depth_camera]).scaled(160, 120);
+        let out = RenderScene::from_rig(&rig, &s.lighting).render(&cam, false);
+        let rot = cam.camera_to_world.rotation;
+        let eye = cam.eye();
+        let mut occluding = 0;
+        for (i, &id) in out.instance.iter().enumerate() {
+            if id != 3 {
+                continue;
+            }
+            let d = rot * cam.pixel_dir_camera((i % 160) as f32, (i / 160) as f32);
+            if d.z < 0.0 {
+                let plane_depth = -eye.z / d.z; // d has optical-axis component 1
+                let hit = eye + d * plane_depth;
+                if s.table.contains_xy(hit.x, hit.y) {
+                    assert!(out.depth[i] < plane_depth, "arm pixel {i} behind the table");
+                    occluding += 1;
+                }
+            }
+        }
+        assert!(occluding > 100, "{occluding} arm pixels in front of the table");
+    }
+
+    #[test]
+    fn rendering_does_not_depend_on_thread_count() {
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let mut rig = Rig::new(&s).unwrap();
+        let o = s.object("sprite_can").unwrap();
+        rig.place_object(
+            &s,
+            o,
+            s.pose("upright_parallel").unwrap(),
+            0.0,
+            crate::physics::Jittered::draw(&s, o, 4),
+        );
+        let rs = RenderScene::from_rig(&rig, &s.lighting);
+        let cam = Camera::from_spec(&s.cameras[s.video_camera]).scaled(120, 90);
+        let a = rs.render(&cam, true);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let b = pool.install(|| rs.render(&cam, true));
+        assert_eq!(a.rgb, b.rgb);
+        assert_eq!(a.instance, b.instance);
+        assert_eq!(
+            a.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            b.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn analytic_cylinder_matches_a_ray_march() {
+        use rand::{Rng, SeedableRng};
+        let (hh, r) = (0.07f32, 0.03f32);
+        let inside = |p: Vector| p.x * p.x + p.z * p.z <= r * r && p.y.abs() <= hh;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut hits, mut grazing) = (0, 0);
+        for _ in 0..500 {
+            let o = Vector::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+            );
+            if inside(o) {
+                continue;
+            }
+            let target = Vector::new(
+                rng.random_range(-0.04..0.04),
+                rng.random_range(-0.08..0.08),
+                rng.random_range(-0.04..0.04),
+            );
+            let ray = Ray::new(o, (target - o).normalize());
+            // Oracle: march in 20 µm steps; count inside samples.
+            let step = 2e-5f32;
+            let (mut first, mut count) = (None, 0);
+            for k in 0..40_000 {
+                if inside(o + ray.dir * (k as f32 * step)) {
+                    first.get_or_insert(k as f32 * step);
+                    count += 1;
+                }
+            }
+            match (ray_cylinder(&ray, hh, r, f32::MAX), first) {
+                (Some((t, n)), Some(f)) => {
+                    hits += 1;
+                    assert!((t - f).abs() < 5e-5, "{t} vs march {f}");
+                    assert!((n.length() - 1.0).abs() < 1e-4);
+                }
+                (None, None) => {}
+                // A tangent ray touches for a few samples at most.
+                _ if count <= 5 => grazing += 1,
+                (a, f) => panic!("analytic {a:?} vs march {f:?} ({count} inside samples) for {ray:?}"),
+            }
+        }
+        assert!(hits > 100 && grazing < 10, "{hits} hits, {grazing} grazing");
+    }
+
+    #[test]
+    fn a_rolled_can_looks_different() {
+        // Same place, rotated 40 degrees about its own axis: the object's pixels
+        // keep their mask but many change colour (the texture is on the surface).
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let cam = Camera::from_spec(&s.cameras[s.depth_camera]).scaled(320, 240);
+        let o = s.object("pepsi_can").unwrap();
+        let render = |angle: f32| {
+            let mut rig = Rig::new(&s).unwrap();
+            rig.place_object(
+                &s,
+                o,
+                s.pose("flat_perpendicular").unwrap(),
+                std::f32::consts::FRAC_PI_2,
+                crate::physics::Jittered::draw(&s, o, 0),
+            );
+            let h = rig.object.as_ref().unwrap().body;
+            let rb = rig.world.bodies.get_mut(h).unwrap();
+            let p = *rb.position();
+            let axis = p.rotation * Vector::Z;
+            rb.set_position(
+                Pose::from_parts(p.translation, Rotation::from_axis_angle(axis, angle) * p.rotation),
+                false,
+            );
+            rig.world
+                .bodies
+                .propagate_modified_body_positions_to_colliders(&mut rig.world.colliders);
+            RenderScene::from_rig(&rig, &s.lighting).render(&cam, true)
+        };
+        let (a, b) = (render(0.0), render(40f32.to_radians()));
+        let (ca, cb) = (a.rgb.as_ref().unwrap(), b.rgb.as_ref().unwrap());
+        let (mut both, mut changed) = (0, 0);
+        for i in 0..a.instance.len() {
+            if a.instance[i] == 4 && b.instance[i] == 4 {
+                both += 1;
+                let d: i32 = (0..3)
+                    .map(|c| (ca[3 * i + c] as i32 - cb[3 * i + c] as i32).abs())
+                    .sum();
+                if d > 60 {
+                    changed += 1;
+                }
+            }
+        }
+        assert!(both > 300, "{both}");
+        assert!(changed * 5 > both, "only {changed} of {both} object pixels changed");
+    }
+
+    #[test]
+    fn textures_follow_the_surface() {
+        let t = Texture {
+            pattern: Pattern::Stripes,
+            primary: [255, 0, 0],
+            secondary: [0, 0, 255],
+            count: 4,
+        };
+        assert_eq!(texture(&t, 0.1, 0.5), [1.0, 0.0, 0.0]);
+        assert_eq!(texture(&t, 0.3, 0.5), [0.0, 0.0, 1.0]);
+        let ball = parry3d::shape::Ball::new(0.1);
+        let (u1, _) = surface_uv(TypedShape::Ball(&ball), Vector::new(0.1, 0.0, 0.0));
+        let (u2, _) = surface_uv(TypedShape::Ball(&ball), Vector::new(0.0, 0.0, 0.1));
+        assert!((u1 - u2).abs() > 0.2);
+    }
+}

@@ -1,0 +1,371 @@
+//! Sensor models and sensor output: what the real drivers gave.
+//!
+//! * Bumblebee 2 stereo (thesis Sec. 6.1.1.2): greyscale intensity registered
+//!   to depth. Depth comes from disparity `d = f·b/z`; the matcher's disparity
+//!   has Gaussian noise σ_d and is quantised to steps of `q` pixels, so
+//!   `z' = f·b/(q·round((d + σ_d·ε)/q))` and the depth error has standard
+//!   deviation `σ_z ≈ z²/(f·b)·√(σ_d² + q²/12)` — growing with z². Pixels
+//!   the second camera cannot see (occluded there, or outside its image) have
+//!   no depth, as a block matcher finds no match for them.
+//! * Kinect (Sec. 6.1.2): axial noise `σ_z = k·z²` with k = 1.425·10⁻³ m⁻¹
+//!   (Khoshelham & Elberink 2012), no depth where the true depth jumps by more
+//!   than a threshold to a 4-neighbour (depth edges, where the projector's
+//!   pattern is shadowed) or outside the working range.
+//!
+//! Missing depth is `NaN` in metres and 0 in 16-bit millimetres (the ROS
+//! conventions for `32FC1` and `16UC1` depth images).
+//!
+//! Noise is drawn from a ChaCha8 stream per image row seeded from
+//! `(seed, frame, row)`, so the result does not depend on thread count.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+
+use crate::camera::{Camera, CameraInfo, Intrinsics};
+use crate::render::RenderBuffers;
+use crate::scene::SensorModel;
+
+/// A depth image in metres along the optical axis; `NaN` = no measurement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthImage {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Row-major depths (m).
+    pub data: Vec<f32>,
+}
+
+impl DepthImage {
+    /// Depth at (u, v).
+    pub fn get(&self, u: u32, v: u32) -> f32 {
+        self.data[(v * self.width + u) as usize]
+    }
+
+    /// 16-bit millimetres (ROS `16UC1`), 0 where missing or beyond 65.535 m.
+    pub fn to_millimetres(&self) -> Vec<u16> {
+        self.data
+            .iter()
+            .map(|&z| {
+                if z.is_finite() && z > 0.0 && z * 1000.0 < 65535.5 {
+                    (z * 1000.0).round() as u16
+                } else {
+                    0
+                }
+            })
+            .collect()
+    }
+
+    /// Back-projects valid pixels to points in the camera's optical frame.
+    pub fn to_points(&self, k: &Intrinsics) -> Vec<[f32; 3]> {
+        let mut pts = Vec::new();
+        for v in 0..self.height {
+            for u in 0..self.width {
+                let z = self.get(u, v);
+                if z.is_finite() && z > 0.0 {
+                    pts.push([(u as f32 - k.cx) * z / k.fx, (v as f32 - k.cy) * z / k.fy, z]);
+                }
+            }
+        }
+        pts
+    }
+}
+
+/// Sensor output of one camera at one instant — all a perception module gets.
+#[derive(Clone, Debug)]
+pub struct Frames {
+    /// Intrinsics and extrinsics.
+    pub camera: CameraInfo,
+    /// Time since the trial started (s).
+    pub t: f32,
+    /// 8-bit RGB (colour and RGB-D cameras).
+    pub colour: Option<image::RgbImage>,
+    /// 8-bit greyscale intensity registered to depth (stereo cameras).
+    pub intensity: Option<image::GrayImage>,
+    /// Depth (stereo and RGB-D cameras).
+    pub depth: Option<DepthImage>,
+}
+
+/// Seed of the noise stream of one image row.
+pub(crate) fn row_seed(seed: u64, frame: u64, row: u64) -> u64 {
+    // SplitMix64 finaliser over a combination of the three.
+    let mut z = seed ^ frame.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ row.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Predicted standard deviation of the depth error at depth z (m) for a model.
+pub fn depth_sigma(model: &SensorModel, fx: f32, z: f32) -> f32 {
+    match model {
+        SensorModel::Colour => 0.0,
+        SensorModel::Stereo {
+            baseline,
+            disparity_sigma_px,
+            disparity_step_px,
+            ..
+        } => z * z / (fx * baseline) * (disparity_sigma_px.powi(2) + disparity_step_px.powi(2) / 12.0).sqrt(),
+        SensorModel::Rgbd { axial_sigma_coeff, .. } => axial_sigma_coeff * z * z,
+    }
+}
+
+/// Applies a camera's depth model to true depths (`INFINITY` = no surface).
+/// Returns `None` for colour-only cameras.
+pub fn measure_depth(camera: &Camera, truth: &[f32], seed: u64, frame: u64) -> Option<DepthImage> {
+    let w = camera.intrinsics.width as usize;
+    let h = camera.intrinsics.height as usize;
+    let fx = camera.intrinsics.fx;
+    let mut out = vec![f32::NAN; w * h];
+    match &camera.sensor {
+        SensorModel::Colour => return None,
+        SensorModel::Stereo {
+            baseline,
+            disparity_sigma_px,
+            disparity_step_px,
+            min_range,
+            max_range,
+        } => {
+            let fb = fx * baseline;
+            out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
+                for (u, o) in row.iter_mut().enumerate() {
+                    let z = truth[v * w + u];
+                    let e: f32 = StandardNormal.sample(&mut rng);
+                    if !z.is_finite() || z <= 0.0 {
+                        continue;
+                    }
+                    let mut d = fb / z + disparity_sigma_px * e;
+                    if *disparity_step_px > 0.0 {
+                        d = (d / disparity_step_px).round() * disparity_step_px;
+                    }
+                    if d <= 0.0 {
+                        continue;
+                    }
+                    let zm = fb / d;
+                    if zm >= *min_range && zm <= *max_range {
+                        *o = zm;
+                    }
+                }
+            });
+        }
+        SensorModel::Rgbd {
+            axial_sigma_coeff,
+            min_range,
+            max_range,
+            edge_jump,
+        } => {
+            out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
+                for (u, o) in row.iter_mut().enumerate() {
+                    let z = truth[v * w + u];
+                    let e: f32 = StandardNormal.sample(&mut rng);
+                    if !z.is_finite() || z < *min_range || z > *max_range {
+                        continue;
+                    }
+                    let mut edge = false;
+                    for (du, dv) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+                        let (nu, nv) = (u as i64 + du, v as i64 + dv);
+                        if nu < 0 || nv < 0 || nu >= w as i64 || nv >= h as i64 {
+                            continue;
+                        }
+                        let zn = truth[nv as usize * w + nu as usize];
+                        if !zn.is_finite() || (zn - z).abs() > *edge_jump {
+                            edge = true;
+                            break;
+                        }
+                    }
+                    if !edge {
+                        *o = z + axial_sigma_coeff * z * z * e;
+                    }
+                }
+            });
+        }
+    }
+    Some(DepthImage {
+        width: w as u32,
+        height: h as u32,
+        data: out,
+    })
+}
+
+/// Stereo occlusion: removes depth where the second camera of the stereo pair
+/// cannot see the surface the reference camera sees (it lies outside the
+/// second image, or something nearer hides it there), as a block matcher
+/// finds no correspondence there. `partner_depth` is the true depth image of
+/// [`Camera::stereo_partner`].
+pub fn remove_stereo_occlusions(
+    camera: &Camera,
+    truth: &[f32],
+    partner: &Camera,
+    partner_depth: &[f32],
+    depth: &mut DepthImage,
+) {
+    let k = camera.intrinsics;
+    let (w, h) = (k.width as usize, k.height as usize);
+    let c2w = camera.camera_to_world;
+    depth.data.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+        for (u, out) in row.iter_mut().enumerate() {
+            let z = truth[v * w + u];
+            if !z.is_finite() || out.is_nan() {
+                continue;
+            }
+            let p = c2w.transform_point(camera.pixel_dir_camera(u as f32, v as f32) * z);
+            let visible = partner.project(p).is_some_and(|(pu, pv, pz)| {
+                let (iu, iv) = (pu.round(), pv.round());
+                if iu < 0.0 || iv < 0.0 || iu >= w as f32 || iv >= h as f32 {
+                    return false;
+                }
+                let seen = partner_depth[iv as usize * w + iu as usize];
+                // Hidden if the partner sees something clearly nearer along that ray.
+                seen >= pz - (0.005 + 0.01 * pz)
+            });
+            if !visible {
+                *out = f32::NAN;
+            }
+        }
+    });
+}
+
+/// Turns noise-free render buffers into what the camera's driver reports:
+/// colour for colour and RGB-D cameras, intensity plus depth for stereo
+/// (with [`remove_stereo_occlusions`] when the partner camera's true depth
+/// is given), noisy depth for RGB-D.
+pub fn sensor_frames(
+    camera: &Camera,
+    buffers: &RenderBuffers,
+    partner_depth: Option<&[f32]>,
+    t: f32,
+    seed: u64,
+    frame: u64,
+) -> Frames {
+    let (w, h) = (buffers.width, buffers.height);
+    let rgb = buffers
+        .rgb
+        .as_ref()
+        .and_then(|c| image::RgbImage::from_raw(w, h, c.clone()));
+    let mut depth = measure_depth(camera, &buffers.depth, seed, frame);
+    if let (Some(d), Some(pd), Some(partner)) = (depth.as_mut(), partner_depth, camera.stereo_partner()) {
+        remove_stereo_occlusions(camera, &buffers.depth, &partner, pd, d);
+    }
+    let (colour, intensity) = match camera.sensor {
+        SensorModel::Stereo { .. } => (None, rgb.map(|c| image::DynamicImage::ImageRgb8(c).into_luma8())),
+        _ => (rgb, None),
+    };
+    Frames {
+        camera: camera.info(),
+        t,
+        colour,
+        intensity,
+        depth,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{Rig, Role};
+    use crate::render::RenderScene;
+    use crate::scene::tests::scene_path;
+    use crate::scene::Scene;
+
+    fn noise_ratio(scene: &str) -> (f64, usize) {
+        let s = Scene::load(scene_path(scene)).unwrap();
+        let rig = Rig::new(&s).unwrap();
+        let mut rs = RenderScene::from_rig(&rig, &s.lighting);
+        rs.retain(|r| r == Role::Table);
+        let cam = Camera::from_spec(&s.cameras[s.depth_camera]);
+        let truth = rs.render(&cam, false);
+        let m = measure_depth(&cam, &truth.depth, 42, 0).unwrap();
+        let (mut sum2, mut n) = (0.0f64, 0usize);
+        for (z, zm) in truth.depth.iter().zip(&m.data) {
+            if z.is_finite() && zm.is_finite() {
+                let sigma = depth_sigma(&cam.sensor, cam.intrinsics.fx, *z) as f64;
+                let e = (*zm - *z) as f64 / sigma;
+                sum2 += e * e;
+                n += 1;
+            }
+        }
+        ((sum2 / n as f64).sqrt(), n)
+    }
+
+    #[test]
+    fn kinect_noise_matches_its_sigma() {
+        let (r, n) = noise_ratio("kuka");
+        assert!(n > 100_000, "{n}");
+        assert!((r - 1.0).abs() < 0.1, "measured/model sigma = {r}");
+    }
+
+    #[test]
+    fn stereo_noise_matches_its_sigma() {
+        let (r, n) = noise_ratio("katana");
+        assert!(n > 100_000, "{n}");
+        assert!((r - 1.0).abs() < 0.1, "measured/model sigma = {r}");
+    }
+
+    #[test]
+    fn noise_is_seeded_and_thread_count_independent() {
+        let s = Scene::load(scene_path("kuka")).unwrap();
+        let rig = Rig::new(&s).unwrap();
+        let cam = Camera::from_spec(&s.cameras[0]).scaled(80, 60);
+        let truth = RenderScene::from_rig(&rig, &s.lighting).render(&cam, false);
+        let a = measure_depth(&cam, &truth.depth, 1, 0).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let b = pool.install(|| measure_depth(&cam, &truth.depth, 1, 0).unwrap());
+        let bits = |d: &DepthImage| d.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+        let c = measure_depth(&cam, &truth.depth, 2, 0).unwrap();
+        assert_ne!(bits(&a), bits(&c));
+    }
+
+    #[test]
+    fn stereo_occlusion_removes_depth_beside_objects_only() {
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let cam = Camera::from_spec(&s.cameras[s.depth_camera]).scaled(320, 240);
+        let partner = cam.stereo_partner().unwrap();
+        let missing = |with_object: bool| {
+            let mut rig = Rig::new(&s).unwrap();
+            if with_object {
+                let o = s.object("tennis_ball_tube").unwrap();
+                rig.place_object(
+                    &s,
+                    o,
+                    s.pose("upright_parallel").unwrap(),
+                    0.0,
+                    crate::physics::Jittered::draw(&s, o, 0),
+                );
+            }
+            let mut rs = RenderScene::from_rig(&rig, &s.lighting);
+            rs.retain(|r| matches!(r, Role::Table | Role::Object(_)));
+            let b = rs.render(&cam, false);
+            let pb = rs.render(&partner, false);
+            let f = sensor_frames(&cam, &b, Some(&pb.depth), 0.0, 1, 0);
+            f.depth.unwrap().data.iter().filter(|z| z.is_nan()).count()
+        };
+        let bare = missing(false);
+        let with_tube = missing(true);
+        // On the bare table only the border strip the partner does not see is
+        // lost: about the disparity (f·b/z ≈ 66 px of 320 at 0.62 m) wide.
+        let strip = (cam.intrinsics.fx * 0.12 / 0.62) as usize * 240;
+        assert!(bare > strip / 2 && bare < strip * 3 / 2, "{bare} vs strip {strip}");
+        assert!(
+            with_tube > bare + 100,
+            "occlusion shadow of an upright tube: {with_tube} vs {bare}"
+        );
+    }
+
+    #[test]
+    fn kinect_drops_depth_edges_and_far_pixels() {
+        let s = Scene::load(scene_path("kuka")).unwrap();
+        let cam = Camera::from_spec(&s.cameras[0]).scaled(4, 1);
+        // A 10 cm jump between pixels 1 and 2, and one pixel beyond range.
+        let truth = [1.0, 1.0, 1.1, 9.0];
+        let m = measure_depth(&cam, &truth, 0, 0).unwrap();
+        assert!(m.data[0].is_finite());
+        assert!(m.data[1].is_nan() && m.data[2].is_nan() && m.data[3].is_nan());
+        let mm = m.to_millimetres();
+        assert_eq!(mm[1], 0);
+        assert!((mm[0] as i32 - 1000).abs() < 20);
+    }
+}
