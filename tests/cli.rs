@@ -2,35 +2,13 @@
 //! embedded data and from a user's CSV, predicting with a saved model, and
 //! the errors a user sees for bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use afford_learner::synthetic::three_class_dual_view;
+use common::{afford, scratch, stderr, stdout};
 
-fn afford(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the afford binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("afford-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The three-class data written as a two-view CSV with a text label column.
 fn write_csv(path: &Path) {
     let d = three_class_dual_view(11);
     let mut s = String::new();

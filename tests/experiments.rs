@@ -2,27 +2,9 @@
 //! binary: shortened runs that write CSV and JSON, and the errors a user
 //! sees for bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn afford(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the afford binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("afford-exp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{afford, scratch, text};
 
 #[test]
 fn shortened_table_7_2_writes_csv_json_and_figure() {

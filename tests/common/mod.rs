@@ -1,0 +1,39 @@
+//! Helpers shared by the end-to-end tests: running the `afford` binary in a
+//! scratch folder and reading what it printed.
+
+#![allow(dead_code)] // each test file uses its own subset
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs `afford ARGS…` in `dir`.
+pub fn afford(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the afford binary runs")
+}
+
+/// Bytes printed, as text.
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// What a run printed on standard output.
+pub fn stdout(o: &Output) -> String {
+    text(&o.stdout)
+}
+
+/// What a run printed on standard error.
+pub fn stderr(o: &Output) -> String {
+    text(&o.stderr)
+}
+
+/// A fresh, empty folder for one test (`name` keeps tests apart).
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("afford-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
