@@ -257,15 +257,20 @@ impl Codebook {
     /// the lowest index).
     pub fn bmu(&self, x: &[f64]) -> (usize, f64) {
         let mut best = (0, f64::INFINITY);
-        let dense = !x.iter().any(|v| v.is_nan()) && x.len() == self.dim;
-        for j in 0..self.len() {
-            let d = if dense {
-                dense_sq_distance(x, self.prototype(j), &self.relevances)
-            } else {
-                self.distance(x, j)
-            };
-            if d < best.1 {
-                best = (j, d);
+        if x.len() == self.dim && !x.iter().any(|v| v.is_nan()) {
+            let lambda = &self.relevances[..self.dim];
+            for (j, w) in self.weights.chunks_exact(self.dim).enumerate() {
+                let d = dense_sq_distance(x, w, lambda);
+                if d < best.1 {
+                    best = (j, d);
+                }
+            }
+        } else {
+            for j in 0..self.len() {
+                let d = self.distance(x, j);
+                if d < best.1 {
+                    best = (j, d);
+                }
             }
         }
         best
