@@ -1,0 +1,296 @@
+//! Mean-shift clustering of the points left after table removal, keeping the
+//! largest cluster as the object (thesis Sec. 6.2.1.1: "mean-shift clustering
+//! with a large bandwidth … the largest cluster is taken as the object").
+//!
+//! Implementation: seeds are the weighted centroids of a voxel grid of cell
+//! `bandwidth·seed_fraction` (scikit-learn's `bin_seeding`); every seed climbs
+//! by mean shift over those weighted voxel centroids, neighbour queries going
+//! through a uniform hash grid of cell = kernel radius (exact for a radius
+//! query, so no k-d tree crate is needed); converged modes closer than one
+//! bandwidth are merged, stronger mode first; each point takes the label of
+//! its nearest mode. No randomness: the result depends only on the input
+//! order-independent voxel contents, so it is deterministic.
+
+use std::collections::{BTreeMap, HashMap};
+
+use crate::error::{PerceptionError, Result};
+
+/// Mean-shift kernel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// Uniform weight within one bandwidth.
+    Flat,
+    /// `exp(−d²/(2h²))`, truncated at 3h.
+    Gaussian,
+}
+
+/// Mean-shift settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeanShiftParams {
+    /// Bandwidth h (m). The thesis uses a large one so that an object is one cluster.
+    pub bandwidth: f64,
+    /// Kernel.
+    pub kernel: Kernel,
+    /// Seed voxel size as a fraction of the bandwidth (0 < f ≤ 1).
+    pub seed_fraction: f64,
+    /// Iteration cap per seed.
+    pub max_iter: usize,
+}
+
+impl Default for MeanShiftParams {
+    fn default() -> Self {
+        MeanShiftParams {
+            bandwidth: 0.05,
+            kernel: Kernel::Flat,
+            seed_fraction: 0.25,
+            max_iter: 100,
+        }
+    }
+}
+
+/// Result of [`mean_shift`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clustering {
+    /// Label of every input point; label 0 is the largest cluster, then by size.
+    pub labels: Vec<usize>,
+    /// Mode of each label.
+    pub modes: Vec<[f64; 3]>,
+    /// Number of points with each label.
+    pub sizes: Vec<usize>,
+}
+
+type Cell = (i64, i64, i64);
+
+fn cell_of(p: [f64; 3], size: f64) -> Cell {
+    (
+        (p[0] / size).floor() as i64,
+        (p[1] / size).floor() as i64,
+        (p[2] / size).floor() as i64,
+    )
+}
+
+fn d2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+/// Mean-shift clustering of 3-D points. Non-finite points are errors.
+pub fn mean_shift(points: &[[f32; 3]], params: &MeanShiftParams) -> Result<Clustering> {
+    let h = params.bandwidth;
+    if !(h.is_finite() && h > 0.0 && params.seed_fraction > 0.0 && params.seed_fraction <= 1.0) {
+        return Err(PerceptionError::InvalidInput(format!(
+            "mean shift needs bandwidth > 0 and 0 < seed_fraction ≤ 1: {params:?}"
+        )));
+    }
+    if points.is_empty() {
+        return Err(PerceptionError::NoObject {
+            reason: "no points to cluster".into(),
+        });
+    }
+    if points.iter().any(|p| p.iter().any(|x| !x.is_finite())) {
+        return Err(PerceptionError::InvalidInput(
+            "mean shift got a non-finite point".into(),
+        ));
+    }
+    let pts: Vec<[f64; 3]> = points.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+    // Weighted voxel centroids (ordered map → deterministic order).
+    let vs = h * params.seed_fraction;
+    let mut vox: BTreeMap<Cell, ([f64; 3], f64)> = BTreeMap::new();
+    for p in &pts {
+        let e = vox.entry(cell_of(*p, vs)).or_insert(([0.0; 3], 0.0));
+        for (acc, x) in e.0.iter_mut().zip(p) {
+            *acc += x;
+        }
+        e.1 += 1.0;
+    }
+    let centres: Vec<([f64; 3], f64)> = vox
+        .values()
+        .map(|(s, w)| ([s[0] / w, s[1] / w, s[2] / w], *w))
+        .collect();
+    let radius = match params.kernel {
+        Kernel::Flat => h,
+        Kernel::Gaussian => 3.0 * h,
+    };
+    let mut grid: HashMap<Cell, Vec<usize>> = HashMap::new();
+    for (i, (c, _)) in centres.iter().enumerate() {
+        grid.entry(cell_of(*c, radius)).or_default().push(i);
+    }
+    // Weighted kernel mean around x; also returns the flat-kernel support.
+    let shift = |x: [f64; 3]| -> ([f64; 3], f64) {
+        let (cx, cy, cz) = cell_of(x, radius);
+        let mut s = [0.0; 3];
+        let mut wsum = 0.0;
+        let mut support = 0.0;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(ids) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
+                        continue;
+                    };
+                    for &i in ids {
+                        let (c, w) = centres[i];
+                        let dd = d2(c, x);
+                        if dd > radius * radius {
+                            continue;
+                        }
+                        if dd <= h * h {
+                            support += w;
+                        }
+                        let k = match params.kernel {
+                            Kernel::Flat => w,
+                            Kernel::Gaussian => w * (-dd / (2.0 * h * h)).exp(),
+                        };
+                        for a in 0..3 {
+                            s[a] += k * c[a];
+                        }
+                        wsum += k;
+                    }
+                }
+            }
+        }
+        if wsum > 0.0 {
+            ([s[0] / wsum, s[1] / wsum, s[2] / wsum], support)
+        } else {
+            (x, support)
+        }
+    };
+    let tol2 = (1e-4 * h).powi(2);
+    let mut modes: Vec<([f64; 3], f64)> = centres
+        .iter()
+        .map(|(c, _)| {
+            let mut x = *c;
+            let mut support = 0.0;
+            for _ in 0..params.max_iter {
+                let (y, s) = shift(x);
+                support = s;
+                let done = d2(x, y) <= tol2;
+                x = y;
+                if done {
+                    break;
+                }
+            }
+            (x, support)
+        })
+        .collect();
+    // Strongest modes first (ties by position) and greedy merging within h.
+    modes.sort_by(|a, b| {
+        b.1.total_cmp(&a.1)
+            .then(a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal))
+    });
+    let mut kept: Vec<[f64; 3]> = Vec::new();
+    for (m, _) in modes {
+        if kept.iter().all(|k| d2(*k, m) > h * h) {
+            kept.push(m);
+        }
+    }
+    // Nearest mode per point.
+    let mut labels: Vec<usize> = pts
+        .iter()
+        .map(|p| {
+            let mut best = (f64::INFINITY, 0);
+            for (j, m) in kept.iter().enumerate() {
+                let dd = d2(*p, *m);
+                if dd < best.0 {
+                    best = (dd, j);
+                }
+            }
+            best.1
+        })
+        .collect();
+    let mut sizes = vec![0usize; kept.len()];
+    for &l in &labels {
+        sizes[l] += 1;
+    }
+    // Relabel by size (descending), ties by the earlier (stronger) mode.
+    let mut order: Vec<usize> = (0..kept.len()).filter(|&j| sizes[j] > 0).collect();
+    order.sort_by(|&a, &b| sizes[b].cmp(&sizes[a]).then(a.cmp(&b)));
+    let mut new_of = vec![usize::MAX; kept.len()];
+    for (n, &o) in order.iter().enumerate() {
+        new_of[o] = n;
+    }
+    for l in &mut labels {
+        *l = new_of[*l];
+    }
+    Ok(Clustering {
+        labels,
+        modes: order.iter().map(|&o| kept[o]).collect(),
+        sizes: order.iter().map(|&o| sizes[o]).collect(),
+    })
+}
+
+/// Indices (ascending) of the points in the largest mean-shift cluster — the
+/// object hypothesis of Alg. 6. `NoObject` if there are no points.
+pub fn largest_cluster(points: &[[f32; 3]], params: &MeanShiftParams) -> Result<Vec<usize>> {
+    let c = mean_shift(points, params)?;
+    Ok((0..points.len()).filter(|&i| c.labels[i] == 0).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn blobs(seed: u64) -> Vec<[f32; 3]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut pts = Vec::new();
+        // Object: a 10 cm box of 600 points at (0.6, 0, 0.05).
+        for _ in 0..600 {
+            pts.push([
+                0.6 + rng.random_range(-0.05..0.05),
+                rng.random_range(-0.05..0.05),
+                rng.random_range(0.0..0.1),
+            ]);
+        }
+        // A smaller blob 40 cm away and scattered noise.
+        for _ in 0..200 {
+            pts.push([
+                0.2 + rng.random_range(-0.03..0.03),
+                0.3 + rng.random_range(-0.03..0.03),
+                rng.random_range(0.0..0.06),
+            ]);
+        }
+        for _ in 0..20 {
+            pts.push([
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(0.2..1.0),
+            ]);
+        }
+        pts
+    }
+
+    #[test]
+    fn largest_cluster_is_the_object_for_both_kernels() {
+        let pts = blobs(5);
+        for kernel in [Kernel::Flat, Kernel::Gaussian] {
+            let p = MeanShiftParams {
+                bandwidth: 0.08,
+                kernel,
+                ..Default::default()
+            };
+            let c = mean_shift(&pts, &p).unwrap();
+            assert!(c.sizes.windows(2).all(|w| w[0] >= w[1]));
+            let big = largest_cluster(&pts, &p).unwrap();
+            assert_eq!(big, (0..600).collect::<Vec<_>>(), "{kernel:?}");
+            assert!((c.modes[0][0] - 0.6).abs() < 0.02, "{kernel:?} mode {:?}", c.modes[0]);
+            // Deterministic, and independent of the input order.
+            assert_eq!(c, mean_shift(&pts, &p).unwrap());
+            let mut rev = pts.clone();
+            rev.reverse();
+            let cr = mean_shift(&rev, &p).unwrap();
+            assert_eq!(cr.sizes, c.sizes);
+        }
+    }
+
+    #[test]
+    fn failures_are_typed() {
+        let p = MeanShiftParams::default();
+        assert!(matches!(mean_shift(&[], &p), Err(PerceptionError::NoObject { .. })));
+        assert!(matches!(
+            mean_shift(&[[0.0; 3]], &MeanShiftParams { bandwidth: 0.0, ..p }),
+            Err(PerceptionError::InvalidInput(_))
+        ));
+        assert!(mean_shift(&[[f32::NAN, 0.0, 0.0]], &p).is_err());
+        assert_eq!(largest_cluster(&[[1.0, 2.0, 3.0]], &p).unwrap(), vec![0]);
+    }
+}
