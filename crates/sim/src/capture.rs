@@ -153,8 +153,15 @@ const BACKGROUND: u64 = 3 << 40;
 /// start (no object): the background image a real rig records once.
 pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
     let p = prepare(scene, req)?;
-    let (rig, _) = build_rig(scene, &p, false)?;
-    Ok(capture_stills(&rig, scene, &still_cameras(scene), 0.0, req.seed, BACKGROUND).0)
+    let (mut rig, _) = build_rig(scene, &p, false)?;
+    // The same settle as `render_pre_push`, so the arm is in the state it is
+    // in when the object's pre-push images are taken.
+    let steps = (scene.timing.settle / scene.physics.dt).round() as usize;
+    for _ in 0..steps {
+        rig.step();
+    }
+    let t = steps as f32 * scene.physics.dt;
+    Ok(capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BACKGROUND).0)
 }
 
 fn capture_stills(
@@ -279,6 +286,36 @@ mod tests {
     use super::*;
     use crate::scene::tests::scene_path;
     use crate::trial::Outcome;
+
+    #[test]
+    fn background_shows_the_arm_where_the_pre_push_frames_do() {
+        for (scene, object) in [("katana", "pepsi_can"), ("kuka", "handball")] {
+            let s = Scene::load(scene_path(scene)).unwrap();
+            let req = TrialRequest {
+                object: object.into(),
+                pose: None,
+                push: None,
+                seed: 3,
+            };
+            let pre = render_pre_push(&s, &req).unwrap();
+            let bg = render_background(&s, &req).unwrap();
+            let (mask, a, b) = (&pre.truth.masks[0], &pre.frames[0], &bg[0]);
+            let (da, db) = (a.depth.as_ref().unwrap(), b.depth.as_ref().unwrap());
+            // Arm pixels (id 3) of the pre-push depth frame: the background
+            // sees the arm at the same depth.
+            let mut diffs: Vec<f32> = mask
+                .data
+                .iter()
+                .enumerate()
+                .filter(|(i, &id)| id == 3 && da.data[*i] > 0.0 && db.data[*i] > 0.0)
+                .map(|(i, _)| (da.data[i] - db.data[i]).abs())
+                .collect();
+            assert!(diffs.len() > 50, "{scene}: the arm is visible ({} pixels)", diffs.len());
+            diffs.sort_by(f32::total_cmp);
+            let median = diffs[diffs.len() / 2];
+            assert!(median < 0.01, "{scene}: median arm depth difference {median} m");
+        }
+    }
 
     #[test]
     fn pre_push_frames_show_the_object() {
