@@ -98,7 +98,7 @@ fn urdf_err(path: &Path, element: impl Into<String>, message: impl Into<String>)
 
 /// Reads and checks a URDF file without building anything.
 pub fn parse_urdf(path: &Path) -> Result<urdf_rs::Robot> {
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let text = crate::error::read_file(path)?;
     parse_urdf_str(&text, path)
 }
 

@@ -282,17 +282,13 @@ impl Catalogue {
     /// Loads and validates a catalogue file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
-        Self::parse(&text, path)
+        Self::parse(&crate::error::read_file(path)?, path)
     }
 
     /// Parses catalogue TOML; `path` is used only in error messages.
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let raw: RawCatalogue = toml::from_str(text).map_err(|e| SimError::Toml {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let raw: RawCatalogue = crate::error::from_toml(text, path)?;
         let mut objects = BTreeMap::new();
         for (name, o) in raw.objects {
             let f = |k: &str| format!("objects.{name}.{k}");

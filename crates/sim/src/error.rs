@@ -109,3 +109,16 @@ impl SimError {
 
 /// Result type of this crate.
 pub type Result<T> = std::result::Result<T, SimError>;
+
+/// Deserialises TOML text, naming `path` in the error.
+pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &std::path::Path) -> Result<T> {
+    toml::from_str(text).map_err(|e| SimError::Toml {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Reads a whole file, naming it in the error.
+pub(crate) fn read_file(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))
+}

@@ -490,17 +490,13 @@ impl Scene {
     /// Loads and validates a scene file and the catalogue it names.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
-        Self::parse(&text, path)
+        Self::parse(&crate::error::read_file(path)?, path)
     }
 
     /// Parses scene TOML; relative paths are resolved against `path`'s folder.
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let raw: RawScene = toml::from_str(text).map_err(|e| SimError::Toml {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let raw: RawScene = crate::error::from_toml(text, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let catalogue = Catalogue::load(dir.join(&raw.catalogue))?;
         if raw.objects.is_empty() {
