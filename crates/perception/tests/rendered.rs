@@ -3,8 +3,8 @@
 
 use std::sync::OnceLock;
 
-use afford_perception::cloud::{depth_to_table_cloud, read_ply, DepthImage, Intrinsics, Rigid};
-use afford_perception::plane::{ransac_plane, remove_inliers, RansacParams};
+use afford_perception::cloud::{depth_to_table_cloud, read_ply, DepthImage, Intrinsics, PointCloud, Rigid};
+use afford_perception::plane::{ransac_plane, remove_inliers, PlaneFit, RansacParams};
 use afford_sim::capture::{render_pre_push, PrePush};
 use afford_sim::scene::Scene;
 use afford_sim::trial::TrialRequest;
@@ -45,20 +45,26 @@ pub fn sensor_inputs(f: &afford_sim::sensor::Frames) -> (DepthImage, Intrinsics,
     )
 }
 
-#[test]
-fn kuka_table_plane_normal_within_one_degree() {
-    let pre = kuka_pre_push();
-    let f = pre.frames.iter().find(|f| f.depth.is_some()).expect("a depth camera");
+/// The table-frame cloud of the first depth frame in `frames` and its
+/// RANSAC table plane (seeded).
+fn table_fit(frames: &[afford_sim::sensor::Frames], seed: u64) -> (PointCloud, PlaneFit) {
+    let f = frames.iter().find(|f| f.depth.is_some()).expect("a depth camera");
     let (d, k, t) = sensor_inputs(f);
     let cloud = depth_to_table_cloud(&d, &k, &t, None).unwrap();
     let fit = ransac_plane(
         &cloud.points,
         &RansacParams {
-            seed: 7,
+            seed,
             ..Default::default()
         },
     )
     .unwrap();
+    (cloud, fit)
+}
+
+#[test]
+fn kuka_table_plane_normal_within_one_degree() {
+    let (cloud, fit) = table_fit(&kuka_pre_push().frames, 7);
     let err = fit.plane.angle_to([0.0, 0.0, 1.0]).to_degrees();
     eprintln!(
         "KUKA table: {} points, {} inliers, normal error {err:.3}°, offset {:.4} m, rms {:.4} m",
@@ -95,16 +101,7 @@ fn kuka_largest_cluster_is_the_object() {
     use afford_perception::cluster::{largest_cluster, MeanShiftParams};
     let pre = kuka_pre_push();
     let f = pre.frames.iter().find(|f| f.depth.is_some()).unwrap();
-    let (d, k, t) = sensor_inputs(f);
-    let cloud = depth_to_table_cloud(&d, &k, &t, None).unwrap();
-    let fit = ransac_plane(
-        &cloud.points,
-        &RansacParams {
-            seed: 7,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let (cloud, fit) = table_fit(&pre.frames, 7);
     let above = cloud.select(&remove_inliers(&cloud.points, &fit, true));
     let params = MeanShiftParams {
         bandwidth: 0.1,
@@ -152,16 +149,7 @@ fn bare_table_plane_normal_within_one_degree_on_both_rigs() {
         };
         let frames = render_background(&s, &req).unwrap();
         let f = frames.iter().find(|f| f.depth.is_some()).expect("depth camera");
-        let (d, k, t) = sensor_inputs(f);
-        let cloud = depth_to_table_cloud(&d, &k, &t, None).unwrap();
-        let fit = ransac_plane(
-            &cloud.points,
-            &RansacParams {
-                seed: 1,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let (cloud, fit) = table_fit(&frames, 1);
         let err = fit.plane.angle_to([0.0, 0.0, 1.0]).to_degrees();
         eprintln!(
             "{scene} bare table ({}): {} points, {} inliers, normal error {err:.3}°, offset {:.4} m, rms {:.4} m",
