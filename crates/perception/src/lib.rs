@@ -15,12 +15,16 @@
 //! * [`shape2d`] — the nine 2-D shape features O^a (Sec. 6.2.1.2) with
 //!   scikit-image `regionprops` definitions.
 //! * [`quadric`] — the quadric fit of Eq. 6.1 and its principal curvatures.
+//! * [`features`] — named feature vectors (`O3b`, `E12b`, …).
+//! * [`trajectory`] — a tracked object's trajectory.
 
 pub mod cloud;
 pub mod cluster;
 pub mod error;
+pub mod features;
 pub mod plane;
 pub mod quadric;
 pub mod shape2d;
+pub mod trajectory;
 
 pub use error::{PerceptionError, Result};
