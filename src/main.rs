@@ -24,9 +24,12 @@ enum Command {
     Learn(commands::learn::LearnArgs),
     /// Predict the class of every row of a CSV file with a saved learner.
     Predict(commands::predict::PredictArgs),
-    /// Reproduce the thesis's Table 7.2 or 7.3 (supervised relevance
-    /// determination on the UCI data and the simulated set).
+    /// Reproduce the thesis's Tables 7.2/7.3 (supervised relevance
+    /// determination) or the online curves of Sec. 7.2 (synthetic, synthetic-5class).
     Reproduce(commands::reproduce::ReproduceArgs),
+    /// Online class-discovery and class-prediction curves of self-supervised
+    /// (and supervised) learners on a two-view CSV file (Sec. 7.2.2).
+    Evaluate(commands::evaluate::EvaluateArgs),
     /// Cross-validate supervised LVQ learners on a labelled CSV file.
     Cv(commands::cv::CvArgs),
     /// Render the pre-push colour image, depth PNG and PLY of an object in a
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => commands::learn::run(a),
         Command::Predict(a) => commands::predict::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::Evaluate(a) => commands::evaluate::evaluate(a),
         Command::Cv(a) => commands::cv::run(a),
         Command::Render(a) => commands::sim::render(a),
         Command::Push(a) => commands::sim::push(a),

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod cv;
+pub mod evaluate;
 pub mod learn;
 pub mod predict;
 pub mod reproduce;

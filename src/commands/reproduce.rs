@@ -19,6 +19,14 @@ pub enum Which {
     /// Table 7.3 (FC1GLVQ & FC2GLVQ versus an RBF SVM).
     #[value(name = "table-7.3")]
     Table73,
+    /// Sec. 7.2 on the three-class dual-view set: the learner grid over 2 and
+    /// 100 epochs, Figs. 7.4–7.11 and the findings.
+    #[value(name = "synthetic")]
+    Synthetic,
+    /// Sec. 7.2.5 on the five-class dual-view sets (small and large):
+    /// Figs. 7.12–7.14 and the findings.
+    #[value(name = "synthetic-5class")]
+    Synthetic5,
 }
 
 /// Arguments of `afford reproduce`.
@@ -33,19 +41,25 @@ pub struct ReproduceArgs {
     /// Master seed: the same seed gives the same results on any number of threads.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Trials per regime instead of the thesis's (20 for one epoch, 5 for 300).
+    /// Trials per regime instead of the thesis's (20 for one epoch, 5 for 300);
+    /// for synthetic, trials of the cross-validation (10; 1 for the large
+    /// five-class set).
     #[arg(long)]
     pub trials: Option<usize>,
-    /// Epochs per fold instead of the thesis's (1 or 300), for every regime.
+    /// Epochs per fold instead of the thesis's (1 or 300), for every regime;
+    /// for synthetic, one run of this many epochs instead of the 2- and
+    /// 100-epoch runs.
     #[arg(long)]
     pub epochs: Option<usize>,
-    /// Comma-separated datasets (SIM, iris, ionosphere, wine, soybean, wdbc) [default: all].
+    /// Comma-separated datasets (SIM, iris, ionosphere, wine, soybean, wdbc) [default: all];
+    /// for synthetic-5class: small, large.
     #[arg(long, value_delimiter = ',')]
     pub datasets: Vec<String>,
     /// Comma-separated regimes of Table 7.2 (random-1, random-300, means-1, means-300) [default: all].
     #[arg(long, value_delimiter = ',')]
     pub regimes: Vec<String>,
-    /// Comma-separated learners of Table 7.2 [default: all eight].
+    /// Comma-separated learners of Table 7.2 [default: all eight]; for
+    /// synthetic, learners of the grid by short name or notation.
     #[arg(long)]
     pub learners: Option<String>,
     /// Worker threads [default: one per core].
@@ -103,15 +117,16 @@ pub fn command_line() -> String {
 
 /// Runs `afford reproduce`.
 pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
+    if matches!(a.which, Which::Synthetic | Which::Synthetic5) {
+        return super::evaluate::reproduce_synthetic(a);
+    }
     set_threads(a.threads)?;
     let learners = match &a.learners {
         Some(l) => LearnerKind::parse_list(l)?,
         None => Vec::new(),
     };
-    let default_out = match a.which {
-        Which::Table72 => "out/table-7.2",
-        Which::Table73 => "out/table-7.3",
-    };
+    let table_7_2 = a.which == Which::Table72;
+    let default_out = if table_7_2 { "out/table-7.2" } else { "out/table-7.3" };
     let opts = Options {
         out: a.out.unwrap_or_else(|| PathBuf::from(default_out)),
         seed: a.seed,
@@ -124,30 +139,27 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
     };
     let pb = progress_bar(a.quiet);
     let start = std::time::Instant::now();
-    let text = match a.which {
-        Which::Table72 => {
-            let report = reproduce::table_7_2(&opts, &pb)?;
-            pb.finish_and_clear();
-            format!(
-                "Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; \
-                 - below, + above the thesis's band\n{}",
-                reproduce::render_7_2(&report)
-            )
+    let text = if table_7_2 {
+        let report = reproduce::table_7_2(&opts, &pb)?;
+        pb.finish_and_clear();
+        format!(
+            "Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; \
+             - below, + above the thesis's band\n{}",
+            reproduce::render_7_2(&report)
+        )
+    } else {
+        if !opts.regimes.is_empty() || !opts.learners.is_empty() {
+            return Err(CliError::Usage(
+                "table-7.3 runs FC1GLVQ, FC2GLVQ and the SVM under means-300; --regimes and --learners do not apply"
+                    .into(),
+            ));
         }
-        Which::Table73 => {
-            if !opts.regimes.is_empty() || !opts.learners.is_empty() {
-                return Err(CliError::Usage(
-                    "table-7.3 runs FC1GLVQ, FC2GLVQ and the SVM under means-300; --regimes and --learners do not apply"
-                        .into(),
-                ));
-            }
-            let report = reproduce::table_7_3(&opts, &SvmGrid::default(), &pb)?;
-            pb.finish_and_clear();
-            format!(
-                "Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent\n{}",
-                reproduce::render_7_3(&report)
-            )
-        }
+        let report = reproduce::table_7_3(&opts, &SvmGrid::default(), &pb)?;
+        pb.finish_and_clear();
+        format!(
+            "Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent\n{}",
+            reproduce::render_7_3(&report)
+        )
     };
     emit(&text);
     emit(&format!(

@@ -9,6 +9,9 @@
 //!   scaling fitted on the training folds only;
 //! - [`protocol`]: the learners of Table 7.2 behind [`protocol::OnlineClassifier`],
 //!   the four regimes of Sec. 7.1.3, and the parallel, seeded evaluation;
+//! - [`online`]: the online evaluation of self-supervised learners on
+//!   dual-view data (Sec. 7.2): the learner grid, class-discovery and
+//!   class-prediction curves, Figs. 7.4–7.14 and the findings checked;
 //! - [`svm`]: the RBF-kernel SVM baseline of Table 7.3 (linfa-svm) with an
 //!   inner grid search;
 //! - [`reference`](mod@reference): the thesis's Tables 7.2 and 7.3 as reference data;
@@ -29,6 +32,7 @@
 pub mod cv;
 pub mod dataset;
 pub mod error;
+pub mod online;
 pub mod plot;
 pub mod protocol;
 pub mod reference;

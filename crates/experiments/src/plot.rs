@@ -1,6 +1,7 @@
-//! Figure 7.1: bar plots of the final feature-relevance weights, averaged
-//! over all folds and trials, one PNG per dataset with a group of bars per
-//! feature (one bar per learner).
+//! Figure 7.1 (and 7.9, 7.14): bar plots of the final feature-relevance
+//! weights, averaged over all folds and trials, with a group of bars per
+//! feature (one bar per learner); and the online curves of Figs. 7.4–7.13
+//! (mean ± one standard deviation over runs, the phase switch dashed).
 //!
 //! Text is drawn with a TrueType font read at run time from the usual
 //! system locations (DejaVu Sans, Liberation Sans); without one the plot is
@@ -125,6 +126,112 @@ pub fn relevance_bars(path: &Path, title: &str, series: &[(String, Vec<f64>)]) -
     Ok(())
 }
 
+/// One line of [`line_bands`]: a name, x values, means and standard deviations.
+pub struct Band<'a> {
+    /// Legend entry.
+    pub name: &'a str,
+    /// x values.
+    pub x: &'a [f64],
+    /// Mean at each x.
+    pub mean: &'a [f64],
+    /// Standard deviation at each x (the band is mean ± one s.d.).
+    pub std: &'a [f64],
+}
+
+/// Draws mean curves with ± one standard deviation bands to `path` (PNG),
+/// in the style of Figs. 7.4–7.13; `switch` draws a dashed vertical line at
+/// the phase switch. y runs from 0 to 1.
+pub fn line_bands(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[Band<'_>],
+    switch: Option<f64>,
+) -> Result<()> {
+    let err = |e: String| ExperimentError::Write {
+        path: path.display().to_string(),
+        message: e,
+    };
+    let xmax = lines
+        .iter()
+        .flat_map(|l| l.x.iter().copied())
+        .fold(0.0f64, f64::max)
+        .max(1.0);
+    if lines.is_empty() {
+        return Err(err("nothing to plot".into()));
+    }
+    let text = font_ready();
+    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(14);
+    if text {
+        builder
+            .caption(title, ("sans-serif", 20))
+            .x_label_area_size(40)
+            .y_label_area_size(50);
+    }
+    let mut chart = builder
+        .build_cartesian_2d(0.0..xmax, 0.0..1.02)
+        .map_err(|e| err(e.to_string()))?;
+    if text {
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    for (j, l) in lines.iter().enumerate() {
+        let colour = COLOURS[j % COLOURS.len()];
+        let upper =
+            l.x.iter()
+                .zip(l.mean)
+                .zip(l.std)
+                .map(|((&x, &m), &s)| (x, (m + s).min(1.02)));
+        let lower: Vec<(f64, f64)> =
+            l.x.iter()
+                .zip(l.mean)
+                .zip(l.std)
+                .map(|((&x, &m), &s)| (x, (m - s).max(0.0)))
+                .collect();
+        let band: Vec<(f64, f64)> = upper.chain(lower.into_iter().rev()).collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.15).filled())))
+            .map_err(|e| err(e.to_string()))?;
+        let drawn = chart
+            .draw_series(LineSeries::new(
+                l.x.iter().copied().zip(l.mean.iter().copied()),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        if text {
+            drawn
+                .label(l.name.to_string())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+        }
+    }
+    if let Some(s) = switch {
+        let dashes = (0..40).map(|i| {
+            let y0 = i as f64 / 40.0 * 1.02;
+            PathElement::new(vec![(s, y0), (s, y0 + 0.0127)], BLACK.stroke_width(1))
+        });
+        chart.draw_series(dashes).map_err(|e| err(e.to_string()))?;
+    }
+    if text {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,5 +250,21 @@ mod tests {
         assert_eq!(&bytes[1..4], b"PNG");
         std::fs::remove_dir_all(&dir).ok();
         assert!(relevance_bars(&p, "empty", &[]).is_err());
+    }
+
+    #[test]
+    fn writes_a_band_plot() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("curves.png");
+        let x = [1.0, 2.0, 3.0];
+        let line = Band {
+            name: "A",
+            x: &x,
+            mean: &[0.2, 0.5, 0.9],
+            std: &[0.1, 0.1, 0.05],
+        };
+        line_bands(&p, "t", "samples", "prediction", &[line], Some(1.5)).unwrap();
+        assert_eq!(&std::fs::read(&p).unwrap()[1..4], b"PNG");
+        assert!(line_bands(&p, "t", "x", "y", &[], None).is_err());
     }
 }

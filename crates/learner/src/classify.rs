@@ -302,6 +302,13 @@ impl CrossViewClassifier {
         self.input.set_relevances(lambda)
     }
 
+    /// Turns prototype culling (PC, Sec. 4.2.2.4) on or off. The
+    /// meta-clustering and the culled set do not depend on it, so one
+    /// classifier can be scored with and without PC.
+    pub fn set_culling(&mut self, on: bool) {
+        self.params.culling = on;
+    }
+
     /// Whether prototype culling is on.
     pub fn params(&self) -> ClassifierParams {
         self.params

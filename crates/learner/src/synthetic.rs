@@ -71,9 +71,11 @@ pub fn three_class_dual_view(seed: u64) -> DualViewData {
 }
 
 /// Input-view cluster centres of the five classes. The thesis shows them
-/// only in a figure (Fig. 7.3); these are five well-separated centres in
-/// the unit square (notes.md): four corners of a square and its centre.
-pub const FIVE_CLASS_INPUT_CENTRES: [[f64; 2]; 5] = [[0.2, 0.2], [0.8, 0.2], [0.5, 0.5], [0.2, 0.8], [0.8, 0.8]];
+/// only in a figure (Fig. 7.3) but says of this view that its second
+/// feature "is uninformative for class discrimination" (Sec. 7.2.5.3):
+/// the five centres are well separated (0.2 apart, about nine standard
+/// deviations) along the first dimension and share the second.
+pub const FIVE_CLASS_INPUT_CENTRES: [[f64; 2]; 5] = [[0.1, 0.5], [0.3, 0.5], [0.5, 0.5], [0.7, 0.5], [0.9, 0.5]];
 /// Output-view cluster centres of the five classes: a different layout
 /// (a pentagon around (0.5, 0.5)), with the classes in another order, so
 /// that no view is a copy of the other.
