@@ -31,5 +31,11 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+// This crate's plotters build draws text with fonts registered at run time
+// (ab_glyph), which criterion's own plots do not do: keep its reports textual.
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);
