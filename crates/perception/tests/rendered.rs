@@ -166,11 +166,8 @@ fn bare_table_plane_normal_within_one_degree_on_both_rigs() {
 
 /// Katana rig, quadric on rendered stereo depth: the object's points (chosen
 /// with the instance mask, so this tests the fit, not the segmentation) of a
-/// can are far more curved than a box's (a first look at Fig. 7.16).
-///
-/// Known gap (measured, see the crate README): on the Katana frames the
-/// largest mean-shift cluster above the table is the arm at the push start,
-/// not the object, so the Katana path needs the graph-cut stage of Alg. 6.
+/// can are far more curved than a box's (a first look at Fig. 7.16; the
+/// sensor-only version over the whole catalogue is in `tests/features.rs`).
 #[test]
 fn katana_rendered_can_is_more_curved_than_a_box() {
     use afford_perception::quadric::fit_quadric;

@@ -1,0 +1,362 @@
+//! Arm–object contact from video (thesis Sec. 6.2.2.2, "Detecting
+//! Arm-Object Contact"): the "explosion of movement" test after Fitzpatrick.
+//!
+//! In every frame, inside the tracked object's window, the frame is
+//! background-subtracted and thresholded (HSV, as Alg. 7), and the largest
+//! connected component of the result is found; its area `A_i` is compared
+//! with the running mean `m_{i−1}` of the areas over the previous
+//! [`ContactParams::mean_frames`] frames. Contact is the first frame where
+//! the difference is significant:
+//!
+//! `A_i − m_{i−1} > max(relative_jump · m_{i−1}, min_jump · (w + h))`,
+//!
+//! `w`, `h` the half-width and half-height of the object's window: the
+//! floor is the area of a band `min_jump` pixels wide along half the
+//! window's outline, about what the object's edges sweep when it moves by a
+//! pixel. The defaults were chosen on 70 simulated trials of all 18
+//! catalogue objects of both rigs (five seeds per Katana object, three per
+//! KUKA object; `tests/tracking.rs`, `sweep`): with the other settings at
+//! their defaults every floor from 0.6 to 2.35 found every contact within
+//! two frames of the truth; 1.2 sits in the middle (a factor of two from
+//! either end). With the defaults, 56 of the 70 contacts are found at the
+//! true frame and 14 one frame late.
+//!
+//! ## The reference image
+//!
+//! [`Reference::PreviousFrame`] (the recommended one) subtracts the previous frame,
+//! the movement *between frames* of the thesis's wording: before contact
+//! only the arm moves in the object's window (a thin band along its moving
+//! edges); when it pushes the object, the object's edges and texture move
+//! too and the area jumps. [`Reference::Background`] subtracts the
+//! pre-learned background image instead (the tracker's background), so the
+//! component is the object's own mask and the jump should come when the
+//! arm's blob merges with it. On the simulated Katana rig the gripper
+//! overlaps the object in the Flea image from about ten frames before it
+//! touches it, so the merged blob grows gradually (pepsi can: 1164 pixels
+//! 10 frames before contact, 1419 at contact) and no frame's area jumps;
+//! with the default thresholds that reading finds no contact (measured on
+//! the can, the green tea box and the book while this module was written).
+//!
+//! Before labelling, the mask is dilated by [`ContactParams::dilation`]
+//! pixels so that the thin, broken bands a slowly moving textured object
+//! leaves in a frame difference (one per edge of its label's stripes, a few
+//! pixels apart) join into one component; a component's area counts the
+//! undilated foreground pixels. Without it the largest component of a
+//! moving book is a single stripe, no larger than the band along the arm's
+//! moving edge.
+
+use image::RgbImage;
+
+use crate::error::{PerceptionError, Result};
+use crate::tracking::foreground::{foreground_rgb, ForegroundParams, Rect, WindowMask};
+use crate::trajectory::ImageWindow;
+
+/// What each frame is background-subtracted against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reference<'a> {
+    /// The previous video frame (movement between frames).
+    PreviousFrame,
+    /// A pre-learned background image of the video's size.
+    Background(&'a RgbImage),
+}
+
+/// Settings of [`detect_contact`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// HSV thresholds of the subtraction.
+    pub foreground: ForegroundParams,
+    /// The window searched is the tracked window scaled by this.
+    pub window_scale: f64,
+    /// Dilation radius (pixels, square) before labelling.
+    pub dilation: u32,
+    /// The running mean is over this many previous frames (all previous
+    /// frames if 0).
+    pub mean_frames: usize,
+    /// A jump must exceed this multiple of the running mean area…
+    pub relative_jump: f64,
+    /// …and this many pixels per pixel of the window's half-width plus
+    /// half-height.
+    pub min_jump: f64,
+    /// Frames at the start that are not tested (they only feed the mean).
+    pub warm_up: usize,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams {
+            foreground: ForegroundParams::default(),
+            window_scale: 1.3,
+            dilation: 4,
+            mean_frames: 3,
+            relative_jump: 1.5,
+            min_jump: 1.2,
+            warm_up: 2,
+        }
+    }
+}
+
+impl ContactParams {
+    /// Checks the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        self.foreground.validate()?;
+        let bad = |f: &str, v: f64| {
+            Err(PerceptionError::InvalidInput(format!(
+                "ContactParams::{f} must be finite and > 0, got {v}"
+            )))
+        };
+        if !(self.window_scale.is_finite() && self.window_scale > 0.0) {
+            return bad("window_scale", self.window_scale);
+        }
+        if !(self.relative_jump.is_finite() && self.relative_jump > 0.0) {
+            return bad("relative_jump", self.relative_jump);
+        }
+        if !(self.min_jump.is_finite() && self.min_jump > 0.0) {
+            return bad("min_jump", self.min_jump);
+        }
+        if self.warm_up == 0 {
+            return Err(PerceptionError::InvalidInput(
+                "ContactParams::warm_up must be ≥ 1 (the mean needs a frame)".into(),
+            ));
+        }
+        if self.dilation > 16 {
+            return Err(PerceptionError::InvalidInput(format!(
+                "ContactParams::dilation must be ≤ 16, got {}",
+                self.dilation
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The result of [`detect_contact`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactDetection {
+    /// The first frame of contact, `None` if no frame's jump was significant.
+    pub contact: Option<usize>,
+    /// Largest-component area `A_i` per frame (pixels).
+    pub areas: Vec<usize>,
+    /// The jump `A_i − m_{i−1}` per frame (0 where not tested).
+    pub jumps: Vec<f64>,
+}
+
+impl ContactDetection {
+    /// The contact frame, or [`PerceptionError::NoObject`] saying that no
+    /// contact was detected (e.g. the arm missed the object).
+    pub fn frame(&self) -> Result<usize> {
+        self.contact.ok_or_else(|| PerceptionError::NoObject {
+            reason: format!(
+                "no arm–object contact detected in {} frames (largest jump {:.0} pixels)",
+                self.areas.len(),
+                self.jumps.iter().cloned().fold(0.0, f64::max)
+            ),
+        })
+    }
+}
+
+/// Largest 8-connected component of `mask` after a square dilation by `r`,
+/// its area counted in undilated pixels (Sec. 6.2.2.2).
+pub fn largest_component_area(mask: &WindowMask, r: u32) -> usize {
+    let (w, h) = (mask.rect.width as usize, mask.rect.height as usize);
+    let r = r as usize;
+    let dilated: Vec<bool> = if r == 0 {
+        mask.data.clone()
+    } else {
+        // Separable square dilation: rows, then columns.
+        let mut rows = vec![false; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                if mask.data[y * w + x] {
+                    for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+                        rows[y * w + xx] = true;
+                    }
+                }
+            }
+        }
+        let mut out = vec![false; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                if rows[y * w + x] {
+                    for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+                        out[yy * w + x] = true;
+                    }
+                }
+            }
+        }
+        out
+    };
+    let mut seen = vec![false; w * h];
+    let mut stack = Vec::new();
+    let mut best = 0usize;
+    for start in 0..w * h {
+        if !dilated[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut area = 0usize;
+        while let Some(i) = stack.pop() {
+            area += usize::from(mask.data[i]);
+            let (x, y) = (i % w, i / w);
+            for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let j = yy * w + xx;
+                    if dilated[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        best = best.max(area);
+    }
+    best
+}
+
+/// Sec. 6.2.2.2: the first frame of arm–object contact in a video.
+///
+/// `windows[i]` is the object's window in frame `i` (e.g. the refined
+/// windows of the colour tracker, [`TrackPoint::window`](crate::trajectory::TrackPoint::window)).
+/// The frames must show the object at rest at the start. Errors name the
+/// argument for mismatched sizes.
+pub fn detect_contact(
+    frames: &[&RgbImage],
+    windows: &[ImageWindow],
+    reference: Reference<'_>,
+    params: &ContactParams,
+) -> Result<ContactDetection> {
+    params.validate()?;
+    if frames.len() != windows.len() {
+        return Err(PerceptionError::InvalidInput(format!(
+            "{} frames but {} windows",
+            frames.len(),
+            windows.len()
+        )));
+    }
+    let Some(first) = frames.first() else {
+        return Err(PerceptionError::InvalidInput("frames: the video has no frames".into()));
+    };
+    let (w, h) = first.dimensions();
+    if let Some((i, f)) = frames.iter().enumerate().find(|(_, f)| f.dimensions() != (w, h)) {
+        return Err(PerceptionError::InvalidInput(format!(
+            "frames[{i}] is {:?}, frames[0] is {w}×{h}",
+            f.dimensions()
+        )));
+    }
+    if let Reference::Background(b) = reference {
+        if b.dimensions() != (w, h) {
+            return Err(PerceptionError::InvalidInput(format!(
+                "background is {:?}, the frames are {w}×{h}",
+                b.dimensions()
+            )));
+        }
+    }
+    let n = frames.len();
+    let mut areas = vec![0usize; n];
+    let mut jumps = vec![0.0f64; n];
+    let mut contact = None;
+    // Frame 0 has no previous frame: with that reference it has no area
+    // and takes no part in the mean.
+    let from = usize::from(matches!(reference, Reference::PreviousFrame));
+    for i in from..n {
+        let win = &windows[i];
+        let half = win.half_size.map(|s| s * params.window_scale);
+        let rect: Option<Rect> = Rect::around(win.centre, half, w, h);
+        let area = match rect {
+            None => 0,
+            Some(rect) => {
+                let reference = match reference {
+                    Reference::PreviousFrame => frames[i - 1],
+                    Reference::Background(b) => b,
+                };
+                let mask = foreground_rgb(frames[i], reference, rect, &params.foreground)?;
+                largest_component_area(&mask, params.dilation)
+            }
+        };
+        areas[i] = area;
+        if i - from >= params.warm_up && contact.is_none() {
+            let first = if params.mean_frames == 0 {
+                from
+            } else {
+                i.saturating_sub(params.mean_frames).max(from)
+            };
+            let mean = areas[first..i].iter().sum::<usize>() as f64 / (i - first) as f64;
+            let jump = area as f64 - mean;
+            jumps[i] = jump;
+            let floor = params.min_jump * (win.half_size[0] + win.half_size[1]);
+            if jump > (params.relative_jump * mean).max(floor) {
+                contact = Some(i);
+            }
+        }
+    }
+    Ok(ContactDetection { contact, areas, jumps })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mask(w: u32, h: u32, on: &[(u32, u32)]) -> WindowMask {
+        let mut data = vec![false; (w * h) as usize];
+        for &(x, y) in on {
+            data[(y * w + x) as usize] = true;
+        }
+        WindowMask {
+            rect: Rect::full(w, h),
+            data,
+        }
+    }
+
+    #[test]
+    fn dilation_joins_broken_bands() {
+        let m = mask(10, 5, &[(1, 1), (3, 1), (5, 1), (9, 4)]);
+        assert_eq!(largest_component_area(&m, 0), 1);
+        assert_eq!(largest_component_area(&m, 1), 3);
+        assert_eq!(largest_component_area(&m, 3), 4);
+    }
+
+    /// A static textured square that starts moving at frame 6, pushed by a
+    /// thin bar (the arm) that slides towards it by a pixel a frame.
+    #[test]
+    fn detects_the_frame_the_object_starts_moving() {
+        let frame = |i: u32| {
+            let shift = i.saturating_sub(5);
+            RgbImage::from_fn(80, 60, |x, y| {
+                let ox = x as i64 - (30 + shift) as i64;
+                if (0..16).contains(&ox) && (20..36).contains(&y) {
+                    if (ox / 2) % 2 == 0 {
+                        image::Rgb([200, 30, 30])
+                    } else {
+                        image::Rgb([30, 30, 200])
+                    }
+                } else if (x as i64 - (23 + i.min(5) + shift) as i64).abs() <= 1 && (24..32).contains(&y) {
+                    image::Rgb([40, 40, 40])
+                } else {
+                    image::Rgb([180, 130, 80])
+                }
+            })
+        };
+        let frames: Vec<RgbImage> = (0..12).map(frame).collect();
+        let refs: Vec<&RgbImage> = frames.iter().collect();
+        let windows: Vec<ImageWindow> = (0..12u32)
+            .map(|i| ImageWindow {
+                centre: [37.5 + i.saturating_sub(5) as f64, 27.5],
+                half_size: [14.0, 12.0],
+            })
+            .collect();
+        let d = detect_contact(&refs, &windows, Reference::PreviousFrame, &ContactParams::default()).unwrap();
+        assert_eq!(d.contact, Some(6), "{d:?}");
+        assert_eq!(d.frame().unwrap(), 6);
+        // Nothing moves: no contact, and a typed error from `frame`.
+        let still = vec![&frames[0]; 12];
+        let d = detect_contact(&still, &windows, Reference::PreviousFrame, &ContactParams::default()).unwrap();
+        assert_eq!(d.contact, None);
+        assert!(matches!(d.frame(), Err(PerceptionError::NoObject { .. })));
+        assert!(detect_contact(
+            &refs[..3],
+            &windows,
+            Reference::PreviousFrame,
+            &ContactParams::default()
+        )
+        .is_err());
+    }
+}

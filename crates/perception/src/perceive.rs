@@ -1,0 +1,282 @@
+//! All perception of one recorded push trial (Sec. 6.2): from the sensor
+//! data of a [`TrialFolder`] to the object features the input view learns
+//! from and the effect features of the output view.
+//!
+//! The rig is recognised from the recorded cameras:
+//!
+//! * **Katana/Camera** (Sec. 6.1.1): a stereo camera with greyscale
+//!   intensity and depth in `before/`, a colour video camera. Object
+//!   features O^a (2-D shape of the Alg. 6 mask) and O^b (3-D shape of the
+//!   segmented cloud); the colour video is tracked (Alg. 7), contact found by
+//!   the explosion-of-movement test, and the effect features are E^a (motion
+//!   from contact on) and E^d (appearance change).
+//! * **KUKA/Kinect** (Sec. 6.1.2): an RGB-D camera with colour and depth in
+//!   `before/` and `after/` and an RGB-D video. Object features O^c; the
+//!   object cloud is tracked through the depth video, and the effect features
+//!   are E^b (3-D motion from contact on) and E^c (O^c after − O^c before).
+
+use image::{GrayImage, RgbImage};
+
+use crate::contact::{detect_contact, ContactParams, Reference};
+use crate::effect::{appearance_features, motion_features_a, motion_features_b, shape_change_features, EffectParams};
+use crate::error::{PerceptionError, Result};
+use crate::features::FeatureVector;
+use crate::features3d::{object_features_b, object_features_c};
+use crate::graphcut::ImageRef;
+use crate::segment::{segment, Frame, SegmentParams, Segmentation};
+use crate::shape2d::{shape2d, SHAPE2D_NAMES};
+use crate::tracking::{
+    resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
+    ObjectPrior,
+};
+use crate::trajectory::{ImageWindow, Trajectory};
+use crate::trial_folder::{read_colour, read_depth, Still, TrialFolder};
+
+/// The two rigs of the thesis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rig {
+    /// Katana 6M with the Bumblebee stereo and Flea colour cameras.
+    Katana,
+    /// KUKA LWR with the Kinect.
+    Kuka,
+}
+
+/// Settings of [`perceive_trial`]; every stochastic step is seeded from here.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerceiveParams {
+    /// Segmentation on the Katana rig.
+    pub katana_segmentation: SegmentParams,
+    /// Segmentation on the KUKA rig.
+    pub kuka_segmentation: SegmentParams,
+    /// The colour tracker (Katana).
+    pub colour_tracking: ColourTrackParams,
+    /// The depth tracker (KUKA).
+    pub cloud_tracking: CloudTrackParams,
+    /// Contact detection.
+    pub contact: ContactParams,
+    /// Effect features.
+    pub effect: EffectParams,
+}
+
+impl Default for PerceiveParams {
+    fn default() -> Self {
+        PerceiveParams {
+            katana_segmentation: SegmentParams::katana(),
+            kuka_segmentation: SegmentParams::kuka(),
+            colour_tracking: ColourTrackParams::default(),
+            cloud_tracking: CloudTrackParams::default(),
+            contact: ContactParams::default(),
+            effect: EffectParams::default(),
+        }
+    }
+}
+
+/// What perception found in one trial.
+#[derive(Debug, Clone)]
+pub struct TrialPerception {
+    /// The rig recognised from the cameras.
+    pub rig: Rig,
+    /// The depth camera segmented (`bumblebee`, `kinect`, …).
+    pub camera: String,
+    /// The pre-push segmentation (Alg. 6).
+    pub before: Segmentation,
+    /// The post-push segmentation (KUKA only).
+    pub after: Option<Segmentation>,
+    /// The tracked trajectory over the whole video.
+    pub trajectory: Trajectory,
+    /// The video frame of the first arm–object contact.
+    pub contact_frame: usize,
+    /// The input-view features: O^a + O^b (Katana) or O^c (KUKA).
+    pub object_features: FeatureVector,
+    /// The output-view features: E^a + E^d (Katana) or E^b + E^c (KUKA).
+    pub effect_features: FeatureVector,
+}
+
+fn segment_still(still: &Still, params: &SegmentParams) -> Result<Segmentation> {
+    let depth = still
+        .depth
+        .as_ref()
+        .ok_or_else(|| PerceptionError::InvalidInput(format!("camera `{}` recorded no depth", still.camera.name)))?;
+    let image = match (&still.intensity, &still.colour) {
+        (Some(g), _) => Some(ImageRef::Gray(g)),
+        (None, Some(c)) => Some(ImageRef::Rgb(c)),
+        _ => None,
+    };
+    segment(
+        &Frame {
+            depth,
+            intrinsics: &still.camera.intrinsics,
+            camera_to_table: &still.camera.camera_to_world,
+            image,
+        },
+        params,
+    )
+}
+
+/// The depth camera of `before/`: the one camera there that recorded depth.
+fn depth_camera(folder: &TrialFolder) -> Result<Still> {
+    let mut found = None;
+    for name in folder.still_cameras("before")? {
+        let s = folder.still("before", &name)?;
+        if s.depth.is_some() {
+            if found.is_some() {
+                return Err(PerceptionError::InvalidInput(format!(
+                    "{}: more than one depth camera in sensors/before/",
+                    folder.root().display()
+                )));
+            }
+            found = Some(s);
+        }
+    }
+    found.ok_or_else(|| {
+        PerceptionError::InvalidInput(format!(
+            "{}: no depth image in sensors/before/",
+            folder.root().display()
+        ))
+    })
+}
+
+fn windows_of(traj: &Trajectory, what: &str) -> Result<Vec<ImageWindow>> {
+    traj.points
+        .iter()
+        .map(|p| {
+            p.window.ok_or_else(|| PerceptionError::NoObject {
+                reason: format!("{what}: frame {} has no image window", p.frame),
+            })
+        })
+        .collect()
+}
+
+/// Runs all perception of the trial in `folder`.
+///
+/// Fails with a typed error saying what went wrong: no object found, the
+/// object lost by the tracker (naming the frame), no contact detected, too
+/// few points for a fit, or a malformed file (naming it).
+pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<TrialPerception> {
+    let still = depth_camera(folder)?;
+    let rig = if still.intensity.is_some() {
+        Rig::Katana
+    } else {
+        Rig::Kuka
+    };
+    let seg_params = match rig {
+        Rig::Katana => params.katana_segmentation,
+        Rig::Kuka => params.kuka_segmentation,
+    };
+    let before = segment_still(&still, &seg_params)?;
+    let Some((video_cam, frames)) = folder.video()? else {
+        return Err(PerceptionError::InvalidInput(format!(
+            "{}: no video (sensors/video/frames.csv) to take effect features from",
+            folder.root().display()
+        )));
+    };
+    let colour: Vec<RgbImage> = frames
+        .iter()
+        .map(|f| {
+            let p = f
+                .colour
+                .as_ref()
+                .ok_or_else(|| PerceptionError::InvalidInput(format!("video frame {} has no colour image", f.index)))?;
+            read_colour(p)
+        })
+        .collect::<Result<_>>()?;
+    let k = video_cam.intrinsics;
+    let plane = before.plane;
+    match rig {
+        Rig::Katana => {
+            let bg_name = video_cam.name.trim_start_matches("video_").to_string();
+            let bg = folder.still("background", &bg_name)?;
+            let bg_img = bg.colour.as_ref().ok_or_else(|| {
+                PerceptionError::InvalidInput(format!("background of camera `{bg_name}` has no colour image"))
+            })?;
+            let background = resample_image(bg_img, &bg.camera.intrinsics, &k)?;
+            let prior = ObjectPrior::from_top_view_cloud(&before.object.points, &plane)?;
+            let cf: Vec<ColourFrame<'_>> = frames
+                .iter()
+                .zip(&colour)
+                .map(|(f, image)| ColourFrame { t: f.t, image })
+                .collect();
+            let tracking = track_colour(
+                &cf,
+                &background,
+                &k,
+                &video_cam.camera_to_world,
+                &prior,
+                &params.colour_tracking,
+            )?;
+            let trajectory = tracking.trajectory;
+            let windows = windows_of(&trajectory, "colour tracker")?;
+            let imgs: Vec<&RgbImage> = colour.iter().collect();
+            let contact_frame = detect_contact(&imgs, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+            let moving = trajectory.since_frame(contact_frame);
+            let mask = &before.mask;
+            let oa = shape2d(mask)?;
+            let oa = FeatureVector::new(
+                SHAPE2D_NAMES.iter().map(|s| s.to_string()).collect(),
+                oa.to_array().to_vec(),
+            )?;
+            let ob = object_features_b(&before.object.points)?;
+            let ea = motion_features_a(&moving)?;
+            let ed = appearance_features(&colour, &moving, &params.effect)?;
+            Ok(TrialPerception {
+                rig,
+                camera: still.camera.name.clone(),
+                object_features: oa.concat(&ob)?,
+                effect_features: ea.concat(&ed)?,
+                before,
+                after: None,
+                trajectory,
+                contact_frame,
+            })
+        }
+        Rig::Kuka => {
+            let after_still = folder.still("after", &still.camera.name)?;
+            let after = segment_still(&after_still, &seg_params)?;
+            let depths = frames
+                .iter()
+                .map(|f| {
+                    let p = f.depth.as_ref().ok_or_else(|| {
+                        PerceptionError::InvalidInput(format!("RGB-D video frame {} has no depth image", f.index))
+                    })?;
+                    read_depth(p)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let df: Vec<DepthFrame<'_>> = frames
+                .iter()
+                .zip(&depths)
+                .map(|(f, depth)| DepthFrame { t: f.t, depth })
+                .collect();
+            let cloud_params = CloudTrackParams {
+                table: plane,
+                ..params.cloud_tracking
+            };
+            let tracking = track_cloud(&df, &k, &video_cam.camera_to_world, &before.object, &cloud_params)?;
+            let trajectory = tracking.trajectory;
+            let windows = windows_of(&trajectory, "depth tracker")?;
+            let imgs: Vec<&RgbImage> = colour.iter().collect();
+            let contact_frame = detect_contact(&imgs, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+            let moving = trajectory.since_frame(contact_frame);
+            let oc_before = object_features_c(&before.object.points)?;
+            let oc_after = object_features_c(&after.object.points)?;
+            let eb = motion_features_b(&moving, &params.effect)?;
+            let ec = shape_change_features(&oc_before, &oc_after)?;
+            Ok(TrialPerception {
+                rig,
+                camera: still.camera.name.clone(),
+                object_features: oc_before,
+                effect_features: eb.concat(&ec)?,
+                before,
+                after: Some(after),
+                trajectory,
+                contact_frame,
+            })
+        }
+    }
+}
+
+/// A mask as an 8-bit PNG image (255 = object).
+pub fn mask_image(mask: &crate::shape2d::BinaryMask) -> GrayImage {
+    GrayImage::from_fn(mask.width, mask.height, |c, r| {
+        image::Luma([if mask.get(r as i64, c as i64) { 255 } else { 0 }])
+    })
+}

@@ -1,0 +1,706 @@
+//! Object segmentation from a registered image + depth frame (thesis Sec.
+//! 6.2.1.1): the multi-modal segmentation of Alg. 6 for the Katana/Bumblebee
+//! rig, and the dominant-plane segmentation of the KUKA/Kinect rig ("the
+//! *DominantPlaneSegmentation* module from the PCL library").
+//!
+//! [`segment`] with [`Mode::GraphCut`] runs Alg. 6:
+//!
+//! 1. the depth image is back-projected into the table frame and the table
+//!    plane P fitted by seeded RANSAC (`Y_BR`, the plane inliers);
+//! 2. the points more than [`SegmentParams::min_height`] above P (and below
+//!    [`SegmentParams::max_height`], inside the optional workspace) are kept:
+//!    `X_F1R = X_R \ Y_BR`;
+//! 3. mean-shift with a large bandwidth θ; the largest cluster is the object,
+//!    `X_F2R`. Before clustering, the points are split into regions connected
+//!    on the pixel grid (neighbours closer than
+//!    [`SegmentParams::link_distance`] in 3-D); regions reaching the image
+//!    border are dropped (see "The arm" below) and so are specks smaller than
+//!    [`SegmentParams::min_region_points`];
+//! 4. the cluster points are projected into the image through the camera
+//!    (intrinsics and `world_to_camera`) as foreground seeds `S_FI`, the
+//!    table points within [`SegmentParams::background_seed_height`] of P and
+//!    the dropped regions as background seeds `S_BI`, and the image is cut by
+//!    [`graph_cut`] (`Y_FI`, `Y_BI`). Pixels without depth (stereo occlusion
+//!    shadows, the Kinect's depth edges), the points between the two seed
+//!    heights and a band of [`SegmentParams::background_seed_gap`] pixels
+//!    around the foreground seeds are unseeded: the image decides them (the
+//!    bottom of an object's sides lies within the plane threshold);
+//! 5. `Y_FI` is eroded by α ([`SegmentParams::erosion`]): `M_FI`; the object
+//!    cloud `Y_FR` is the cluster points whose pixel is in `M_FI`;
+//! 6. the correspondences `Y_FC`, `Y_BC` are the clouds' `pixels`.
+//!
+//! [`Mode::DominantPlane`] stops after step 3, as PCL's module does: the
+//! object cloud is the cluster and the mask its pixels, closed by α.
+//!
+//! **The arm.** In the rendered Katana frames the arm is in view at the push
+//! start, beside the object, and its points above the table outnumber the
+//! object's. Only sensor data is used to reject it: the arm enters the view
+//! from outside, so the regions of points above the table that reach the
+//! image border ([`SegmentParams::border_margin`]) are not object hypotheses
+//! (the object is placed fully in view). An optional workspace box
+//! ([`Workspace`], e.g. the table top inside its rails) restricts the points
+//! further. Ground truth is never used.
+//!
+//! The graph cut runs in a window around the foreground seeds
+//! ([`SegmentParams::roi_margin`]); the window's border pixels are background.
+//!
+//! Measured on rendered pre-push frames of the 18 catalogue objects
+//! (`tests/segmentation.rs`): IoU of `Y_FI` against the instance mask
+//! 0.986–1.000 (Katana grey and KUKA RGB), of `M_FI` 0.92–0.98; the
+//! dominant-plane mask 0.89–0.97; table normal within 0.02°; 20–30 ms per
+//! 640×480 frame (`benches/segmentation.rs`).
+
+use image::GrayImage;
+use imageproc::distance_transform::Norm;
+
+use crate::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
+use crate::cluster::{mean_shift, MeanShiftParams};
+use crate::error::{PerceptionError, Result};
+use crate::graphcut::{graph_cut, GraphCutParams, ImageRef, Seed, SeedMap};
+use crate::plane::{ransac_plane, Plane, RansacParams};
+use crate::shape2d::BinaryMask;
+
+/// One registered sensor frame: the input `X_I`, `X_R`, `X_C` of Alg. 6.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame<'a> {
+    /// Depth (m along the optical axis), the range data `X_R`.
+    pub depth: &'a DepthImage,
+    /// Pinhole intrinsics of the depth camera.
+    pub intrinsics: &'a Intrinsics,
+    /// Extrinsics: optical frame → table (world) frame.
+    pub camera_to_table: &'a Rigid,
+    /// The image `X_I` registered to the depth (same size): the Bumblebee's
+    /// greyscale intensity or the Kinect's RGB. Needed by [`Mode::GraphCut`].
+    pub image: Option<ImageRef<'a>>,
+}
+
+/// Which pipeline [`segment`] runs (Sec. 6.2.1.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Alg. 6: plane, clustering, graph cut seeded from 3-D, erosion (Katana rig).
+    GraphCut,
+    /// Dominant plane removal + clustering, as PCL's `DominantPlaneSegmentation`
+    /// (KUKA rig, Sec. 6.2.1.1 last paragraph): no graph cut.
+    DominantPlane,
+}
+
+/// An axis-aligned region of the table frame in which objects are looked for
+/// (Alg. 6, step 2): e.g. the table top inside its rails.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Workspace {
+    /// Minimum x, y (m).
+    pub min: [f32; 2],
+    /// Maximum x, y (m).
+    pub max: [f32; 2],
+}
+
+impl Workspace {
+    fn contains(&self, p: [f32; 3]) -> bool {
+        p[0] >= self.min[0] && p[0] <= self.max[0] && p[1] >= self.min[1] && p[1] <= self.max[1]
+    }
+}
+
+/// Settings of [`segment`] (Alg. 6). [`Default`] is the Katana/Bumblebee
+/// rig ([`SegmentParams::katana`]); [`SegmentParams::kuka`] the Kinect rig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentParams {
+    /// Pipeline. Default [`Mode::GraphCut`].
+    pub mode: Mode,
+    /// Step 1: RANSAC of the table plane; its `seed` makes the segmentation
+    /// deterministic. Default: threshold 5 mm (the Bumblebee's depth noise is
+    /// ≈ 0.5 mm at 0.6 m; a 1 cm CD case must stay above it), 200
+    /// iterations, seed 0, 2 refinement rounds.
+    pub ransac: RansacParams,
+    /// Step 1: RANSAC scores its hypotheses and refines the plane on every
+    /// `ransac_stride`-th point (≥ 1); the inliers are then selected among
+    /// all points. Default 16.
+    pub ransac_stride: usize,
+    /// Step 2: minimum height above the plane of object points (m). Default 6 mm.
+    pub min_height: f64,
+    /// Step 2: maximum height above the plane (m), the top of the workspace. Default 0.4 m.
+    pub max_height: f64,
+    /// Step 2: optional x–y region of the table frame. Default `None`.
+    pub workspace: Option<Workspace>,
+    /// Step 3: pixel-grid neighbours closer than this in 3-D (m) are in one
+    /// region. Default 2 cm.
+    pub link_distance: f32,
+    /// Step 3: regions with a pixel within this many pixels of the image
+    /// border are dropped (the arm enters the view from outside); `None`
+    /// keeps them. Default `Some(2)`.
+    pub border_margin: Option<u32>,
+    /// Step 3: regions with fewer points are dropped as noise. Default 30.
+    pub min_region_points: usize,
+    /// Step 3: mean shift; the bandwidth θ is "relatively large" so that an
+    /// object is one cluster. Default flat kernel, θ = 0.15 m.
+    pub mean_shift: MeanShiftParams,
+    /// Step 3: fewest points the object cluster may have. Default 50.
+    pub min_object_points: usize,
+    /// Step 4: plane points at most this far from P (m) are background seeds;
+    /// those between it and `min_height` are unseeded. Default 3 mm.
+    pub background_seed_height: f64,
+    /// Step 4: background seeds within this many pixels (L∞) of a foreground
+    /// seed are unseeded, so that the image decides the object's outline
+    /// there (e.g. the bottom of its sides, within `background_seed_height`
+    /// of the table). Default 3.
+    pub background_seed_gap: u8,
+    /// Step 4: the graph cut runs in the bounding box of the foreground seeds
+    /// grown by this many pixels. Default 40.
+    pub roi_margin: u32,
+    /// Step 4: graph-cut energy. Default: 8-connected, λ = 1, no data term.
+    pub graph_cut: GraphCutParams,
+    /// Step 5: erosion α of the foreground image (pixels, L∞ ball). In
+    /// [`Mode::DominantPlane`] the radius of the closing of the cluster's
+    /// pixels instead. Default 1.
+    pub erosion: u8,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        Self::katana()
+    }
+}
+
+impl SegmentParams {
+    /// Katana/Bumblebee rig (Sec. 6.1.1): Alg. 6 with the graph cut on the
+    /// greyscale intensity image.
+    pub fn katana() -> Self {
+        SegmentParams {
+            mode: Mode::GraphCut,
+            ransac: RansacParams {
+                threshold: 0.005,
+                iterations: 200,
+                seed: 0,
+                refine_rounds: 2,
+            },
+            ransac_stride: 16,
+            min_height: 0.006,
+            max_height: 0.4,
+            workspace: None,
+            link_distance: 0.02,
+            border_margin: Some(2),
+            min_region_points: 30,
+            mean_shift: MeanShiftParams {
+                bandwidth: 0.15,
+                ..Default::default()
+            },
+            min_object_points: 50,
+            background_seed_height: 0.003,
+            background_seed_gap: 3,
+            roi_margin: 40,
+            graph_cut: GraphCutParams::default(),
+            erosion: 1,
+        }
+    }
+
+    /// KUKA/Kinect rig (Sec. 6.1.2): the Kinect's noise (σ = 1.425e-3·z² m,
+    /// ≈ 2.4 mm at 1.3 m) needs a 1 cm RANSAC threshold and minimum height;
+    /// the workspace is the table top of `scenes/kuka.toml` (1.0 × 1.2 m
+    /// centred at (0.62, 0)) 4 cm inside its edge, which leaves out the 2 cm
+    /// edge rails. Mode [`Mode::GraphCut`] on the Kinect's RGB image: the
+    /// thesis used PCL's dominant-plane segmentation here
+    /// ([`Mode::DominantPlane`], available by setting `mode`), but the Kinect
+    /// has no depth on either side of a depth edge, so a mask made of cluster
+    /// pixels misses the object's outline (IoU 0.89–0.97 against the instance
+    /// masks of the catalogue, against ≥ 0.986 for Alg. 6; measured in
+    /// `tests/segmentation.rs`).
+    pub fn kuka() -> Self {
+        SegmentParams {
+            mode: Mode::GraphCut,
+            ransac: RansacParams {
+                threshold: 0.01,
+                ..Self::katana().ransac
+            },
+            min_height: 0.01,
+            background_seed_height: 0.005,
+            workspace: Some(Workspace {
+                min: [0.16, -0.56],
+                max: [1.08, 0.56],
+            }),
+            ..Self::katana()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let bad = |name: &str, v: String| Err(PerceptionError::InvalidInput(format!("segmentation: `{name}` {v}")));
+        if self.ransac_stride == 0 {
+            return bad("ransac_stride", "must be ≥ 1".into());
+        }
+        if !(self.min_height.is_finite() && self.min_height >= 0.0) {
+            return bad("min_height", format!("must be finite and ≥ 0, got {}", self.min_height));
+        }
+        if !(self.max_height.is_finite() && self.max_height > self.min_height) {
+            return bad(
+                "max_height",
+                format!("must be finite and > min_height, got {}", self.max_height),
+            );
+        }
+        if !(self.link_distance.is_finite() && self.link_distance > 0.0) {
+            return bad("link_distance", format!("must be > 0, got {}", self.link_distance));
+        }
+        if !(self.background_seed_height.is_finite() && self.background_seed_height >= 0.0) {
+            return bad(
+                "background_seed_height",
+                format!("must be finite and ≥ 0, got {}", self.background_seed_height),
+            );
+        }
+        if let Some(w) = self.workspace {
+            if !(w.min.iter().chain(&w.max).all(|x| x.is_finite()) && w.min[0] < w.max[0] && w.min[1] < w.max[1]) {
+                return bad("workspace", format!("must have finite min < max, got {w:?}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Output of [`segment`] (Alg. 6 output).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segmentation {
+    /// Foreground image `Y_FI` (the graph cut's source side; in
+    /// [`Mode::DominantPlane`] the cluster's pixels closed by α).
+    pub mask: BinaryMask,
+    /// `M_FI`: `mask` eroded by α (step 5).
+    pub eroded_mask: BinaryMask,
+    /// Object range data `Y_FR` (table frame, with pixels = `Y_FC`).
+    pub object: PointCloud,
+    /// The largest cluster `X_F2R` before the erosion (table frame).
+    pub cluster: PointCloud,
+    /// Background range data `Y_BR`: the table-plane inliers (table frame).
+    pub background: PointCloud,
+    /// Table plane P (normal up).
+    pub plane: Plane,
+    /// RMS distance of the plane inliers (m).
+    pub plane_rms: f64,
+    /// Regions above the table dropped for reaching the image border (step 3).
+    pub rejected_regions: usize,
+    /// Foreground and background seed counts (step 4; 0 in [`Mode::DominantPlane`]).
+    pub seeds: (usize, usize),
+}
+
+/// Pixel of a table-frame point through the camera (`world_to_camera` then
+/// the intrinsics), rounded; `None` behind the camera or outside the image.
+/// How Alg. 6, step 4 maps 3-D points to image seeds.
+pub fn project_to_pixel(p: [f32; 3], k: &Intrinsics, table_to_camera: &Rigid) -> Option<(u32, u32)> {
+    let (u, v) = k.project(table_to_camera.apply(p))?;
+    let (u, v) = (u.round(), v.round());
+    (u >= 0.0 && v >= 0.0 && u < k.width as f32 && v < k.height as f32).then_some((u as u32, v as u32))
+}
+
+/// Alg. 6, step 1: RANSAC (hypotheses scored and refined on every
+/// `stride`-th point); the caller selects the inliers among all points.
+fn fit_table(points: &[[f32; 3]], params: &SegmentParams) -> Result<Plane> {
+    let sub: Vec<[f32; 3]> = points.iter().step_by(params.ransac_stride).copied().collect();
+    Ok(ransac_plane(&sub, &params.ransac)?.plane)
+}
+
+/// Regions of the candidate points connected on the pixel grid (8-neighbours
+/// closer than `link` in 3-D). Returns a region id per candidate.
+fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32) -> (Vec<u32>, usize) {
+    let (wu, hu) = (w as usize, h as usize);
+    let mut at = vec![u32::MAX; wu * hu];
+    for (c, &i) in cand.iter().enumerate() {
+        let [u, v] = cloud.pixels[i];
+        at[v as usize * wu + u as usize] = c as u32;
+    }
+    let link2 = link * link;
+    let mut region = vec![u32::MAX; cand.len()];
+    let mut n = 0u32;
+    let mut stack = Vec::new();
+    for start in 0..cand.len() {
+        if region[start] != u32::MAX {
+            continue;
+        }
+        region[start] = n;
+        stack.push(start);
+        while let Some(c) = stack.pop() {
+            let i = cand[c];
+            let [u, v] = cloud.pixels[i];
+            let p = cloud.points[i];
+            for dv in -1i64..=1 {
+                for du in -1i64..=1 {
+                    let (uu, vv) = (u as i64 + du, v as i64 + dv);
+                    if (du == 0 && dv == 0) || uu < 0 || vv < 0 || uu >= wu as i64 || vv >= hu as i64 {
+                        continue;
+                    }
+                    let c2 = at[vv as usize * wu + uu as usize];
+                    if c2 == u32::MAX || region[c2 as usize] != u32::MAX {
+                        continue;
+                    }
+                    let q = cloud.points[cand[c2 as usize]];
+                    let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                    if d2 <= link2 {
+                        region[c2 as usize] = n;
+                        stack.push(c2 as usize);
+                    }
+                }
+            }
+        }
+        n += 1;
+    }
+    (region, n as usize)
+}
+
+fn to_gray(mask: &BinaryMask) -> GrayImage {
+    GrayImage::from_raw(
+        mask.width,
+        mask.height,
+        mask.data.iter().map(|&b| if b { 255 } else { 0 }).collect(),
+    )
+    .expect("mask size")
+}
+
+/// Segments the object on the table (Sec. 6.2.1.1): Alg. 6 with
+/// [`Mode::GraphCut`], PCL-style dominant-plane segmentation with
+/// [`Mode::DominantPlane`]. Deterministic given `params.ransac.seed`.
+///
+/// Errors: inconsistent sizes or parameters (`InvalidInput`, naming the
+/// parameter), no table plane (`TooFewPoints`/`FitFailed`), nothing above
+/// the table outside the border regions (`NoObject`), an object cluster or
+/// eroded object smaller than `min_object_points` (`TooFewPoints`).
+///
+/// ```
+/// use afford_perception::cloud::{DepthImage, Intrinsics, Rigid};
+/// use afford_perception::graphcut::ImageRef;
+/// use afford_perception::segment::{segment, Frame, SegmentParams};
+/// use image::{GrayImage, Luma};
+///
+/// // A camera 0.6 m above the table looking straight down at a 10 × 8 × 5 cm box.
+/// let (w, h) = (160u32, 120u32);
+/// let k = Intrinsics { width: w, height: h, fx: 150.0, fy: 150.0, cx: 79.5, cy: 59.5 };
+/// let cam = Rigid([[1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.6], [0.0, 0.0, 0.0, 1.0]]);
+/// let mut depth = vec![0.6f32; (w * h) as usize];
+/// let mut grey = GrayImage::from_pixel(w, h, Luma([110]));
+/// let mut box_px = 0;
+/// for v in 0..h {
+///     for u in 0..w {
+///         let (x, y) = ((u as f32 - k.cx) / k.fx * 0.55, (v as f32 - k.cy) / k.fy * 0.55);
+///         if x.abs() < 0.05 && y.abs() < 0.04 {
+///             depth[(v * w + u) as usize] = 0.55;
+///             grey.put_pixel(u, v, Luma([200]));
+///             box_px += 1;
+///         }
+///     }
+/// }
+/// let depth = DepthImage::new(w, h, depth)?;
+/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)) };
+/// let seg = segment(&frame, &SegmentParams::katana())?;
+/// assert_eq!(seg.mask.data.iter().filter(|&&m| m).count(), box_px);
+/// assert!(seg.plane.normal[2] > 0.9999);
+/// assert!(seg.object.len() > 0 && seg.object.len() < box_px);
+/// # Ok::<(), afford_perception::PerceptionError>(())
+/// ```
+pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation> {
+    params.validate()?;
+    let k = frame.intrinsics;
+    let (w, h) = (k.width, k.height);
+    if params.mode == Mode::GraphCut {
+        match frame.image {
+            None => {
+                return Err(PerceptionError::InvalidInput(
+                    "segmentation: `image` is needed by Mode::GraphCut".into(),
+                ))
+            }
+            Some(im) if im.dimensions() != (w, h) => {
+                return Err(PerceptionError::InvalidInput(format!(
+                    "segmentation: `image` is {:?} but the depth camera is {w}×{h}",
+                    im.dimensions()
+                )))
+            }
+            _ => {}
+        }
+    }
+    // Step 1: table cloud and plane; the inliers are Y_BR.
+    let cloud = depth_to_table_cloud(frame.depth, k, frame.camera_to_table, None)?;
+    let plane = fit_table(&cloud.points, params)?;
+    let heights: Vec<f64> = cloud.points.iter().map(|&p| plane.distance(p)).collect();
+    let thr = params.ransac.threshold;
+    let inliers: Vec<usize> = (0..cloud.len()).filter(|&i| heights[i].abs() <= thr).collect();
+    if inliers.len() < 3 {
+        return Err(PerceptionError::TooFewPoints {
+            what: "table plane",
+            needed: 3,
+            got: inliers.len(),
+        });
+    }
+    let plane_rms = (inliers.iter().map(|&i| heights[i] * heights[i]).sum::<f64>() / inliers.len() as f64).sqrt();
+    // Step 2: points above the table, in the workspace.
+    let cand: Vec<usize> = (0..cloud.len())
+        .filter(|&i| {
+            heights[i] > params.min_height
+                && heights[i] <= params.max_height
+                && params.workspace.is_none_or(|ws| ws.contains(cloud.points[i]))
+        })
+        .collect();
+    // Step 3a: regions on the pixel grid; drop the ones at the image border and specks.
+    let (region, n_regions) = grid_regions(&cloud, &cand, w, h, params.link_distance);
+    let mut size = vec![0usize; n_regions];
+    let mut at_border = vec![false; n_regions];
+    for (c, &i) in cand.iter().enumerate() {
+        let r = region[c] as usize;
+        size[r] += 1;
+        if let Some(m) = params.border_margin {
+            let [u, v] = cloud.pixels[i];
+            if u < m || v < m || u + m >= w || v + m >= h {
+                at_border[r] = true;
+            }
+        }
+    }
+    let rejected_regions = at_border.iter().filter(|&&b| b).count();
+    let kept: Vec<usize> = (0..cand.len())
+        .filter(|&c| {
+            let r = region[c] as usize;
+            !at_border[r] && size[r] >= params.min_region_points
+        })
+        .map(|c| cand[c])
+        .collect();
+    if kept.is_empty() {
+        return Err(PerceptionError::NoObject {
+            reason: format!(
+                "no points {:.3}–{:.3} m above the table outside the {rejected_regions} region(s) reaching the image border",
+                params.min_height, params.max_height
+            ),
+        });
+    }
+    // Step 3b: mean shift, largest cluster: X_F2R.
+    let pts: Vec<[f32; 3]> = kept.iter().map(|&i| cloud.points[i]).collect();
+    let clustering = mean_shift(&pts, &params.mean_shift)?;
+    let cluster_idx: Vec<usize> = (0..kept.len())
+        .filter(|&j| clustering.labels[j] == 0)
+        .map(|j| kept[j])
+        .collect();
+    if cluster_idx.len() < params.min_object_points {
+        return Err(PerceptionError::TooFewPoints {
+            what: "object cluster",
+            needed: params.min_object_points,
+            got: cluster_idx.len(),
+        });
+    }
+    let cluster = cloud.select(&cluster_idx);
+    let to_cam = frame.camera_to_table.inverse();
+    let px = |p: [f32; 3]| project_to_pixel(p, k, &to_cam);
+    // The cluster's pixels through the camera, and a window around them in
+    // which the rest of the work is done.
+    let fg_px: Vec<Option<(u32, u32)>> = cluster.points.iter().map(|&p| px(p)).collect();
+    let (mut u0, mut v0, mut u1, mut v1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+    for &(u, v) in fg_px.iter().flatten() {
+        u0 = u0.min(u);
+        v0 = v0.min(v);
+        u1 = u1.max(u);
+        v1 = v1.max(v);
+    }
+    if u0 == u32::MAX {
+        return Err(PerceptionError::NoObject {
+            reason: "the object cluster projects outside the image".into(),
+        });
+    }
+    let margin = params.roi_margin.max(params.erosion as u32 + 2);
+    let roi = Roi {
+        u0: u0.saturating_sub(margin),
+        v0: v0.saturating_sub(margin),
+        u1: (u1 + margin).min(w - 1),
+        v1: (v1 + margin).min(h - 1),
+    };
+    let (rw, rh) = (roi.u1 - roi.u0 + 1, roi.v1 - roi.v0 + 1);
+    let local = |(u, v): (u32, u32)| -> Option<usize> {
+        (u >= roi.u0 && u <= roi.u1 && v >= roi.v0 && v <= roi.v1).then(|| ((v - roi.v0) * rw + (u - roi.u0)) as usize)
+    };
+
+    let (roi_mask, seeds) = match params.mode {
+        Mode::DominantPlane => {
+            let mut m = GrayImage::new(rw, rh);
+            for &q in fg_px.iter().flatten() {
+                if let Some(j) = local(q) {
+                    m.as_mut()[j] = 255;
+                }
+            }
+            if params.erosion > 0 {
+                imageproc::morphology::close_mut(&mut m, Norm::LInf, params.erosion);
+            }
+            (m, (0, 0))
+        }
+        Mode::GraphCut => {
+            // Step 4: seeds in the window. Background: the table points near
+            // the plane and the regions dropped at the border.
+            let mut seeds = vec![Seed::Unknown; (rw * rh) as usize];
+            let in_roi = |i: usize| {
+                let [u, v] = cloud.pixels[i];
+                u >= roi.u0 && u <= roi.u1 && v >= roi.v0 && v <= roi.v1
+            };
+            let bg = (0..cloud.len())
+                .filter(|&i| heights[i].abs() <= params.background_seed_height && in_roi(i))
+                .chain(
+                    (0..cand.len())
+                        .filter(|&c| at_border[region[c] as usize])
+                        .map(|c| cand[c])
+                        .filter(|&i| in_roi(i)),
+                );
+            for i in bg {
+                if let Some(j) = px(cloud.points[i]).and_then(local) {
+                    seeds[j] = Seed::Background;
+                }
+            }
+            let mut fg = GrayImage::new(rw, rh);
+            for &q in fg_px.iter().flatten() {
+                if let Some(j) = local(q) {
+                    seeds[j] = Seed::Foreground;
+                    fg.as_mut()[j] = 255;
+                }
+            }
+            let n_fg = fg.as_raw().iter().filter(|&&x| x > 0).count();
+            if params.background_seed_gap > 0 {
+                let near = imageproc::morphology::dilate(&fg, Norm::LInf, params.background_seed_gap);
+                for (s, n) in seeds.iter_mut().zip(near.as_raw()) {
+                    if *s == Seed::Background && *n > 0 {
+                        *s = Seed::Unknown;
+                    }
+                }
+            }
+            // The window's border (unless it is the image's) is background.
+            for y in 0..rh {
+                for x in 0..rw {
+                    let on_edge = (x == 0 && roi.u0 > 0)
+                        || (y == 0 && roi.v0 > 0)
+                        || (x == rw - 1 && roi.u1 < w - 1)
+                        || (y == rh - 1 && roi.v1 < h - 1);
+                    let s = &mut seeds[(y * rw + x) as usize];
+                    if on_edge && *s == Seed::Unknown {
+                        *s = Seed::Background;
+                    }
+                }
+            }
+            let seeds = SeedMap {
+                width: rw,
+                height: rh,
+                data: seeds,
+            };
+            let n_bg = seeds.count(Seed::Background);
+            let cut = match frame.image.expect("checked above") {
+                ImageRef::Gray(g) => {
+                    let sub = image::imageops::crop_imm(g, roi.u0, roi.v0, rw, rh).to_image();
+                    graph_cut(ImageRef::Gray(&sub), &seeds, &params.graph_cut)?
+                }
+                ImageRef::Rgb(c) => {
+                    let sub = image::imageops::crop_imm(c, roi.u0, roi.v0, rw, rh).to_image();
+                    graph_cut(ImageRef::Rgb(&sub), &seeds, &params.graph_cut)?
+                }
+            };
+            (to_gray(&cut.mask), (n_fg, n_bg))
+        }
+    };
+    // Step 5: erosion by α and the final object cloud Y_FR.
+    let roi_eroded = if params.erosion > 0 {
+        imageproc::morphology::erode(&roi_mask, Norm::LInf, params.erosion)
+    } else {
+        roi_mask.clone()
+    };
+    let mask = roi.paste(&roi_mask, w, h);
+    let eroded_mask = roi.paste(&roi_eroded, w, h);
+    let object_idx: Vec<usize> = (0..cluster.len())
+        .filter(|&j| fg_px[j].and_then(local).is_some_and(|l| roi_eroded.as_raw()[l] > 0))
+        .collect();
+    if object_idx.len() < params.min_object_points {
+        return Err(PerceptionError::TooFewPoints {
+            what: "eroded object",
+            needed: params.min_object_points,
+            got: object_idx.len(),
+        });
+    }
+    let object = cluster.select(&object_idx);
+    let background = cloud.select(&inliers);
+    Ok(Segmentation {
+        mask,
+        eroded_mask,
+        object,
+        cluster,
+        background,
+        plane,
+        plane_rms,
+        rejected_regions,
+        seeds,
+    })
+}
+
+/// Inclusive pixel window.
+#[derive(Clone, Copy, Debug)]
+struct Roi {
+    u0: u32,
+    v0: u32,
+    u1: u32,
+    v1: u32,
+}
+
+impl Roi {
+    /// A full-size mask with `m` (the window's size) pasted in.
+    fn paste(&self, m: &GrayImage, w: u32, h: u32) -> BinaryMask {
+        let mut data = vec![false; w as usize * h as usize];
+        let rw = m.width();
+        for (j, &x) in m.as_raw().iter().enumerate() {
+            if x > 0 {
+                let (x, y) = (j as u32 % rw, j as u32 / rw);
+                data[((self.v0 + y) * w + self.u0 + x) as usize] = true;
+            }
+        }
+        BinaryMask {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn typed_errors_name_the_problem() {
+        let k = Intrinsics {
+            width: 9,
+            height: 7,
+            fx: 10.0,
+            fy: 10.0,
+            cx: 4.0,
+            cy: 3.0,
+        };
+        let d = DepthImage::new(9, 7, vec![1.0; 63]).unwrap();
+        let frame = Frame {
+            depth: &d,
+            intrinsics: &k,
+            camera_to_table: &Rigid::IDENTITY,
+            image: None,
+        };
+        // Graph cut without an image.
+        let e = segment(&frame, &SegmentParams::katana()).unwrap_err();
+        assert!(e.to_string().contains("image"), "{e}");
+        // A bare plane: nothing above it.
+        let p = SegmentParams {
+            mode: Mode::DominantPlane,
+            ..SegmentParams::katana()
+        };
+        let e = segment(&frame, &p).unwrap_err();
+        assert!(matches!(e, PerceptionError::NoObject { .. }), "{e}");
+        // Points in one image column only: no plane.
+        let p1 = SegmentParams { ransac_stride: 9, ..p };
+        assert!(matches!(segment(&frame, &p1), Err(PerceptionError::FitFailed { .. })));
+        for bad in [
+            SegmentParams { ransac_stride: 0, ..p },
+            SegmentParams { max_height: 0.0, ..p },
+            SegmentParams {
+                link_distance: f32::NAN,
+                ..p
+            },
+            SegmentParams {
+                workspace: Some(Workspace {
+                    min: [1.0, 0.0],
+                    max: [0.0, 1.0],
+                }),
+                ..p
+            },
+        ] {
+            assert!(matches!(segment(&frame, &bad), Err(PerceptionError::InvalidInput(_))));
+        }
+        // No depth at all.
+        let empty = DepthImage::new(9, 7, vec![0.0; 63]).unwrap();
+        let f2 = Frame { depth: &empty, ..frame };
+        assert!(matches!(segment(&f2, &p), Err(PerceptionError::TooFewPoints { .. })));
+    }
+}

@@ -1,0 +1,653 @@
+//! The RGB-D tracker of the KUKA-LWR/Kinect rig (Sec. 6.2.2.1, Fig. 6.10):
+//! the object's pre-push point cloud (the model, segmented from the table
+//! with the dominant-surface method of Sec. 6.2.1.1) registered to every
+//! frame's cloud.
+//!
+//! The thesis used PCL's particle-filter tracker (libpcl_tracking); here the
+//! registration is a trimmed ICP over the model's translation, started from
+//! a constant-velocity prediction. In each frame the table is removed
+//! (points less than [`CloudTrackParams::min_height`] above the table
+//! plane), the points within a gate around the predicted model are kept, and
+//! the translation is iterated to the least-squares fit of the frame points
+//! to the tangent planes of their nearest model points (point-to-plane ICP,
+//! with a small point-to-point term, [`CloudTrackParams::point_weight`],
+//! for the directions no visible face constrains), ignoring pairs further
+//! apart than [`CloudTrackParams::inlier_distance`] (the arm pushing the
+//! object, the table's rails) and points above the model's top (the arm
+//! showing above the object it pushes, [`CloudTrackParams::top_margin`]). Point-to-plane converges in a few iterations
+//! where point-to-point ICP creeps along flat faces and stops short. The
+//! tracker is deterministic.
+//!
+//! The reported position is the object's *centroid*, not the centroid of
+//! the visible points (a camera sees only the near side of an object, whose
+//! points lie centimetres in front of its centre — 4 cm for a ball of 8 cm
+//! radius). For an object symmetric about its centre (a box, a cylinder, a
+//! ball) the centre of its silhouette in an orthographic view lies on the
+//! viewing ray through its centroid. The model's points are one per pixel of
+//! the depth image they came from, so weighting each by its depth squared
+//! weights it by the area its pixel covers across the viewing direction: the
+//! weighted mean of the points lies on the camera ray through the centroid,
+//! free of the perspective bias of the silhouette's centre in the image
+//! (5 mm for a 24 cm book on the Kinect rig). In the first frame the
+//! position is that ray met with the horizontal plane at the centroid
+//! height (half the model's top, [`super::centroid_height`]); later frames
+//! add the registered translation.
+//!
+//! The constant-velocity prediction extrapolates only along the directions
+//! the visible faces constrain (the eigenvectors of the point-to-plane
+//! information matrix with at least [`CloudTrackParams::constrained`] of its
+//! trace): a box seen from the front and above does not pin its sideways
+//! position, and extrapolating that coordinate's noise would make it drift.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::{centroid_height, pixel_to_table, table_to_pixel, TABLE_PLANE};
+use crate::cloud::{DepthImage, Intrinsics, PointCloud, Rigid};
+use crate::error::{PerceptionError, Result};
+use crate::plane::Plane;
+use crate::trajectory::{ImageWindow, TrackPoint, Trajectory};
+
+/// One depth video frame.
+#[derive(Clone, Copy, Debug)]
+pub struct DepthFrame<'a> {
+    /// Time of the frame (s since the trial started).
+    pub t: f64,
+    /// Depth (m along the optical axis, NaN/0 = missing), the size of the intrinsics.
+    pub depth: &'a DepthImage,
+}
+
+/// Settings of [`track_cloud`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudTrackParams {
+    /// The table plane in the table frame (e.g. the RANSAC plane of the
+    /// pre-push segmentation).
+    pub table: Plane,
+    /// Table removal: points less than this far above the table are dropped (m).
+    pub min_height: f64,
+    /// Points higher above the table than the model's top plus this are
+    /// dropped (m): the arm behind a pushed object shows above it, close to
+    /// the model's far top edge.
+    pub top_margin: f64,
+    /// Frame points further than the model's radius plus this from the
+    /// predicted model centroid are ignored (m).
+    pub gate: f64,
+    /// Trimmed ICP: point pairs further apart than this are ignored (m).
+    pub inlier_distance: f64,
+    /// ICP iterations per frame, at most.
+    pub iterations: usize,
+    /// ICP stops when an iteration moves the model by less than this (m).
+    pub tolerance: f64,
+    /// Weight of the point-to-point term beside the point-to-plane one.
+    pub point_weight: f64,
+    /// The prediction adds this fraction of the last frame's displacement
+    /// along the constrained directions (1 = constant velocity).
+    pub velocity_gain: f64,
+    /// A direction counts as constrained by the visible faces if the
+    /// point-to-plane information along it is at least this fraction of the
+    /// information matrix's trace.
+    pub constrained: f64,
+    /// At most this many of the gated frame points (evenly spread) enter
+    /// the ICP.
+    pub max_points: usize,
+    /// Model points are thinned to one per cube of this side (m).
+    pub model_voxel: f64,
+    /// Radius of the neighbourhood of a model point whose principal axes
+    /// give its normal (m).
+    pub normal_radius: f64,
+    /// The object is lost in a frame with fewer ICP inliers than this.
+    pub min_inliers: usize,
+}
+
+impl Default for CloudTrackParams {
+    fn default() -> Self {
+        CloudTrackParams {
+            table: TABLE_PLANE,
+            min_height: 0.01,
+            top_margin: 0.01,
+            gate: 0.05,
+            inlier_distance: 0.015,
+            iterations: 15,
+            tolerance: 1e-4,
+            point_weight: 0.1,
+            velocity_gain: 1.0,
+            constrained: 0.05,
+            max_points: 250,
+            model_voxel: 0.005,
+            normal_radius: 0.015,
+            min_inliers: 30,
+        }
+    }
+}
+
+impl CloudTrackParams {
+    /// Checks the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        for (f, v) in [
+            ("min_height", self.min_height),
+            ("top_margin", self.top_margin),
+            ("gate", self.gate),
+            ("inlier_distance", self.inlier_distance),
+            ("tolerance", self.tolerance),
+            ("point_weight", self.point_weight),
+            ("velocity_gain", self.velocity_gain),
+            ("constrained", self.constrained),
+            ("model_voxel", self.model_voxel),
+            ("normal_radius", self.normal_radius),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PerceptionError::InvalidInput(format!(
+                    "CloudTrackParams::{f} must be finite and > 0, got {v}"
+                )));
+            }
+        }
+        if self.iterations == 0 || self.min_inliers == 0 || self.max_points < self.min_inliers {
+            return Err(PerceptionError::InvalidInput(format!(
+                "CloudTrackParams: iterations and min_inliers must be ≥ 1 and max_points ≥ min_inliers, got {}, {}, {}",
+                self.iterations, self.min_inliers, self.max_points
+            )));
+        }
+        let n = self.table.normal;
+        let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if !((norm - 1.0).abs() < 1e-6 && self.table.offset.is_finite()) {
+            return Err(PerceptionError::InvalidInput(format!(
+                "CloudTrackParams::table must have a unit normal and a finite offset, got {:?}",
+                self.table
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// What [`track_cloud`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CloudTracking {
+    /// Object centroid per frame (table frame), with the window of the
+    /// registered model's bounding box in the image.
+    pub trajectory: Trajectory,
+    /// The model's translation per frame (m).
+    pub translations: Vec<[f64; 3]>,
+    /// ICP inliers per frame.
+    pub inliers: Vec<usize>,
+    /// Mean inlier distance per frame (m).
+    pub residuals: Vec<f64>,
+    /// ICP iterations per frame.
+    pub iterations: Vec<usize>,
+}
+
+/// A static 3-d tree over points for nearest-neighbour queries.
+struct KdTree {
+    points: Vec<[f64; 3]>,
+    /// Split axis per node of the implicit tree (`points` is in tree order).
+    axis: Vec<u8>,
+}
+
+impl KdTree {
+    fn new(mut points: Vec<[f64; 3]>) -> KdTree {
+        let n = points.len();
+        let mut axis = vec![0u8; n];
+        fn build(p: &mut [[f64; 3]], ax: &mut [u8], depth: usize) {
+            if p.len() <= 1 {
+                return;
+            }
+            // Split on the widest axis.
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for q in p.iter() {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+            let a = (0..3)
+                .max_by(|&i, &j| (hi[i] - lo[i]).total_cmp(&(hi[j] - lo[j])))
+                .unwrap_or(depth % 3);
+            let mid = p.len() / 2;
+            p.select_nth_unstable_by(mid, |x, y| x[a].total_cmp(&y[a]));
+            ax[mid] = a as u8;
+            let (l, r) = p.split_at_mut(mid);
+            let (la, ra) = ax.split_at_mut(mid);
+            build(l, la, depth + 1);
+            build(&mut r[1..], &mut ra[1..], depth + 1);
+        }
+        build(&mut points, &mut axis, 0);
+        KdTree { points, axis }
+    }
+
+    /// Squared distance to the nearest point within `sqrt(best)`, or `best`.
+    fn nearest(&self, q: [f64; 3], mut best: f64) -> (f64, Option<usize>) {
+        let mut arg = None;
+        self.search(0, self.points.len(), q, &mut best, &mut arg);
+        (best, arg)
+    }
+
+    /// Indices of the points within `sqrt(r2)` of `q`.
+    fn within(&self, q: [f64; 3], r2: f64, out: &mut Vec<usize>) {
+        self.collect(0, self.points.len(), q, r2, out);
+    }
+
+    fn collect(&self, lo: usize, hi: usize, q: [f64; 3], r2: f64, out: &mut Vec<usize>) {
+        if lo >= hi {
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        let p = self.points[mid];
+        if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2) <= r2 {
+            out.push(mid);
+        }
+        if hi - lo == 1 {
+            return;
+        }
+        let a = self.axis[mid] as usize;
+        let diff = q[a] - p[a];
+        if diff < 0.0 || diff * diff <= r2 {
+            self.collect(lo, mid, q, r2, out);
+        }
+        if diff >= 0.0 || diff * diff <= r2 {
+            self.collect(mid + 1, hi, q, r2, out);
+        }
+    }
+
+    fn search(&self, lo: usize, hi: usize, q: [f64; 3], best: &mut f64, arg: &mut Option<usize>) {
+        if lo >= hi {
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        let p = self.points[mid];
+        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+        if d2 < *best {
+            *best = d2;
+            *arg = Some(mid);
+        }
+        if hi - lo == 1 {
+            return;
+        }
+        let a = self.axis[mid] as usize;
+        let diff = q[a] - p[a];
+        let (near, far) = if diff < 0.0 {
+            ((lo, mid), (mid + 1, hi))
+        } else {
+            ((mid + 1, hi), (lo, mid))
+        };
+        self.search(near.0, near.1, q, best, arg);
+        if diff * diff < *best {
+            self.search(far.0, far.1, q, best, arg);
+        }
+    }
+}
+
+/// Thins points to one (the mean) per voxel of side `voxel`.
+fn voxel_thin(points: &[[f32; 3]], voxel: f64) -> Vec<[f64; 3]> {
+    let mut cells: std::collections::HashMap<[i64; 3], ([f64; 3], usize)> = std::collections::HashMap::new();
+    let mut order = Vec::new();
+    for p in points {
+        if !p.iter().all(|x| x.is_finite()) {
+            continue;
+        }
+        let key = [0, 1, 2].map(|k| (p[k] as f64 / voxel).floor() as i64);
+        let e = cells.entry(key).or_insert_with(|| {
+            order.push(key);
+            ([0.0; 3], 0)
+        });
+        for (acc, x) in e.0.iter_mut().zip(p) {
+            *acc += *x as f64;
+        }
+        e.1 += 1;
+    }
+    order
+        .iter()
+        .map(|key| {
+            let (s, n) = cells[key];
+            s.map(|x| x / n as f64)
+        })
+        .collect()
+}
+
+/// Unit normals of points from the principal axes of their neighbourhoods
+/// (the axis of least spread); `[0, 0, 0]` where a neighbourhood has fewer
+/// than three points (such a point then only takes part through the
+/// point-to-point term).
+fn normals(tree: &KdTree, radius: f64) -> Vec<[f64; 3]> {
+    let mut near = Vec::new();
+    tree.points
+        .iter()
+        .map(|&p| {
+            near.clear();
+            tree.within(p, radius * radius, &mut near);
+            if near.len() < 3 {
+                return [0.0; 3];
+            }
+            let n = near.len() as f64;
+            let c = [0, 1, 2].map(|a| near.iter().map(|&j| tree.points[j][a]).sum::<f64>() / n);
+            let mut cov = Matrix3::<f64>::zeros();
+            for &j in &near {
+                let d = Vector3::new(
+                    tree.points[j][0] - c[0],
+                    tree.points[j][1] - c[1],
+                    tree.points[j][2] - c[2],
+                );
+                cov += d * d.transpose();
+            }
+            let e = cov.symmetric_eigen();
+            let k = (0..3)
+                .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
+                .unwrap_or(2);
+            let v = e.eigenvectors.column(k);
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// Tracks the object through a depth video (Sec. 6.2.2.1, the
+/// KUKA-LWR/Kinect rig) by registering the pre-push object cloud `model`
+/// (table frame, segmented from the table before the push) to every frame.
+///
+/// `k` and `camera_to_table` are the depth camera's intrinsics and
+/// extrinsics at the video's resolution; the model may come from the same
+/// camera at another resolution (its points must be one per pixel of the
+/// depth image they came from, not thinned). The first frame must show the
+/// object where the model has it. Fails with [`PerceptionError::NoObject`]
+/// naming the frame when the object is lost (too few ICP inliers), and with
+/// [`PerceptionError::InvalidInput`] naming the argument for bad input.
+pub fn track_cloud(
+    frames: &[DepthFrame<'_>],
+    k: &Intrinsics,
+    camera_to_table: &Rigid,
+    model: &PointCloud,
+    params: &CloudTrackParams,
+) -> Result<CloudTracking> {
+    params.validate()?;
+    k.validate()?;
+    if frames.is_empty() {
+        return Err(PerceptionError::InvalidInput("frames: the video has no frames".into()));
+    }
+    for (i, f) in frames.iter().enumerate() {
+        if f.depth.width != k.width || f.depth.height != k.height || f.depth.data.len() != (k.width * k.height) as usize
+        {
+            return Err(PerceptionError::InvalidInput(format!(
+                "frames[{i}] depth is {}×{} but the intrinsics are for {}×{}",
+                f.depth.width, f.depth.height, k.width, k.height
+            )));
+        }
+        if !f.t.is_finite() || (i > 0 && f.t < frames[i - 1].t) {
+            return Err(PerceptionError::InvalidInput(format!(
+                "frames[{i}].t = {} is not finite and non-decreasing",
+                f.t
+            )));
+        }
+    }
+    let pts = voxel_thin(&model.points, params.model_voxel);
+    if pts.len() < params.min_inliers {
+        return Err(PerceptionError::TooFewPoints {
+            what: "object model of the cloud tracker",
+            needed: params.min_inliers,
+            got: pts.len(),
+        });
+    }
+    // The model's centroid, radius and bounding box.
+    let n = pts.len() as f64;
+    let mc = [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).sum::<f64>() / n);
+    let radius = pts
+        .iter()
+        .map(|p| ((p[0] - mc[0]).powi(2) + (p[1] - mc[1]).powi(2) + (p[2] - mc[2]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &pts {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    // The object's centroid in the first frame (see the module notes).
+    let h = centroid_height(&model.points, &params.table)?;
+    let eye = [0, 1, 2].map(|r| camera_to_table.0[r][3] as f64);
+    let axis = [0, 1, 2].map(|r| camera_to_table.0[r][2] as f64);
+    let (mut sw, mut sm) = (0.0f64, [0.0f64; 3]);
+    for p in model.points.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+        let z: f64 = (0..3).map(|a| (p[a] as f64 - eye[a]) * axis[a]).sum();
+        if z > 0.0 {
+            sw += z * z;
+            for a in 0..3 {
+                sm[a] += z * z * p[a] as f64;
+            }
+        }
+    }
+    if sw <= 0.0 {
+        return Err(PerceptionError::InvalidInput(
+            "model: no point of the model is in front of the camera".into(),
+        ));
+    }
+    let mw = sm.map(|x| x / sw);
+    let start = table_to_pixel(mw, k, camera_to_table)
+        .and_then(|px| pixel_to_table(px, k, camera_to_table, &params.table, h))
+        .ok_or_else(|| {
+            PerceptionError::InvalidInput("model: the camera ray through the model's centre misses the table".into())
+        })?;
+    let top = pts
+        .iter()
+        .map(|p| params.table.distance(p.map(|x| x as f32)))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let tree = KdTree::new(pts);
+    let normal = normals(&tree, params.normal_radius);
+    let cam = camera_to_table.0.map(|r| r.map(|x| x as f64));
+    let tn = params.table.normal;
+    let reach = radius + params.gate;
+    let max_d2 = params.inlier_distance.powi(2);
+    let mut translations: Vec<[f64; 3]> = Vec::with_capacity(frames.len());
+    let mut inliers = Vec::with_capacity(frames.len());
+    let mut residuals = Vec::with_capacity(frames.len());
+    let mut iterations = Vec::with_capacity(frames.len());
+    let mut points = Vec::with_capacity(frames.len());
+    let mut gated: Vec<[f64; 3]> = Vec::new();
+    // Point-to-plane information Σ n·nᵀ of the last frame's final pairs.
+    let mut info = Matrix3::<f64>::identity();
+    for (i, f) in frames.iter().enumerate() {
+        // Constant-velocity prediction along the constrained directions.
+        let mut t = match translations.len() {
+            0 => [0.0; 3],
+            1 => translations[0],
+            l => {
+                let v = Vector3::from([0, 1, 2].map(|a| translations[l - 1][a] - translations[l - 2][a]));
+                let e = info.symmetric_eigen();
+                let trace = e.eigenvalues.sum().max(1e-12);
+                let mut pv = Vector3::zeros();
+                for j in 0..3 {
+                    if e.eigenvalues[j] >= params.constrained * trace {
+                        let dir = e.eigenvectors.column(j);
+                        pv += dir * dir.dot(&v);
+                    }
+                }
+                [0, 1, 2].map(|a| translations[l - 1][a] + params.velocity_gain * pv[a])
+            }
+        };
+        let c = [0, 1, 2].map(|a| mc[a] + t[a]);
+        // Table removal and the gate, in the table frame, over the pixels
+        // whose rays can reach the gate: a square around the gate's image.
+        gated.clear();
+        let zc: f64 = (0..3).map(|a| (c[a] - eye[a]) * axis[a]).sum();
+        let (ur, vr) = match table_to_pixel(c, k, camera_to_table) {
+            Some([pu, pv]) if zc > reach => {
+                // The sphere's image lies within f·R/√(z² − R²) of the
+                // projected centre, times the off-axis stretch.
+                let stretch =
+                    1.0 + ((pu - k.cx as f64) / k.fx as f64).powi(2) + ((pv - k.cy as f64) / k.fy as f64).powi(2);
+                let r = reach / (zc * zc - reach * reach).sqrt() * stretch;
+                let (ru, rv) = (k.fx as f64 * r + 1.0, k.fy as f64 * r + 1.0);
+                let clip = |x: f64, n: u32| x.clamp(0.0, n as f64) as u32;
+                (
+                    clip((pu - ru).floor(), k.width)..clip((pu + ru).ceil() + 1.0, k.width),
+                    clip((pv - rv).floor(), k.height)..clip((pv + rv).ceil() + 1.0, k.height),
+                )
+            }
+            _ => (0..k.width, 0..k.height),
+        };
+        // Depth range of the gate along the optical axis.
+        let (zmin, zmax) = (zc - reach, zc + reach);
+        let (fx, fy, cx, cy) = (k.fx as f64, k.fy as f64, k.cx as f64, k.cy as f64);
+        let [r0, r1, r2, _] = cam;
+        for v in vr {
+            let row = (v * k.width) as usize;
+            let y = (v as f64 - cy) / fy;
+            for u in ur.clone() {
+                let z = f.depth.data[row + u as usize] as f64;
+                // NaN fails both comparisons.
+                if !(z >= zmin && z <= zmax && z > 0.0) {
+                    continue;
+                }
+                let x = (u as f64 - cx) / fx * z;
+                let yz = y * z;
+                let p = [
+                    r0[0] * x + r0[1] * yz + r0[2] * z + r0[3],
+                    r1[0] * x + r1[1] * yz + r1[2] * z + r1[3],
+                    r2[0] * x + r2[1] * yz + r2[2] * z + r2[3],
+                ];
+                let height = tn[0] * p[0] + tn[1] * p[1] + tn[2] * p[2] - params.table.offset;
+                let d2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+                if height >= params.min_height && height <= top + t[2] + params.top_margin && d2 <= reach * reach {
+                    gated.push(p);
+                }
+            }
+        }
+        if gated.len() > params.max_points {
+            let (n, m) = (gated.len(), params.max_points);
+            for j in 0..m {
+                gated[j] = gated[j * n / m];
+            }
+            gated.truncate(m);
+        }
+        // Trimmed point-to-plane ICP over the translation.
+        let (mut count, mut resid) = (0usize, 0.0f64);
+        let w = params.point_weight;
+        let mut used = 0;
+        for _ in 0..params.iterations {
+            used += 1;
+            let mut a = Matrix3::<f64>::zeros();
+            let mut plane_info = Matrix3::<f64>::zeros();
+            let mut b = Vector3::<f64>::zeros();
+            count = 0;
+            resid = 0.0;
+            for q in &gated {
+                let local = [q[0] - t[0], q[1] - t[1], q[2] - t[2]];
+                let (d2, j) = tree.nearest(local, max_d2);
+                let Some(j) = j else { continue };
+                let mp = tree.points[j];
+                let e = Vector3::new(local[0] - mp[0], local[1] - mp[1], local[2] - mp[2]);
+                let nv = Vector3::from(normal[j]);
+                let nn = nv * nv.transpose();
+                plane_info += nn;
+                a += nn + Matrix3::identity() * w;
+                b += nv * nv.dot(&e) + e * w;
+                count += 1;
+                resid += d2.sqrt();
+            }
+            if count < params.min_inliers {
+                break;
+            }
+            resid /= count as f64;
+            info = plane_info;
+            let Some(step) = a.lu().solve(&b) else { break };
+            for ax in 0..3 {
+                t[ax] += step[ax];
+            }
+            if step.norm() < params.tolerance {
+                break;
+            }
+        }
+        if count < params.min_inliers {
+            return Err(PerceptionError::NoObject {
+                reason: format!(
+                    "cloud tracker lost the object at frame {i}: {count} ICP inliers < min_inliers {} ({} points in the gate)",
+                    params.min_inliers,
+                    gated.len()
+                ),
+            });
+        }
+        // The registered model's bounding box in the image.
+        let (mut u0, mut v0, mut u1, mut v1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for corner in 0..8 {
+            let p = [0, 1, 2].map(|a| if corner >> a & 1 == 0 { lo[a] } else { hi[a] } + t[a]);
+            if let Some([u, v]) = table_to_pixel(p, k, camera_to_table) {
+                u0 = u0.min(u);
+                v0 = v0.min(v);
+                u1 = u1.max(u);
+                v1 = v1.max(v);
+            }
+        }
+        let window = (u0.is_finite() && u1.is_finite()).then(|| ImageWindow {
+            centre: [(u0 + u1) / 2.0, (v0 + v1) / 2.0],
+            half_size: [(u1 - u0) / 2.0, (v1 - v0) / 2.0],
+        });
+        points.push(TrackPoint {
+            frame: i,
+            t: f.t,
+            position: [start[0] + t[0], start[1] + t[1], start[2] + t[2]],
+            window,
+        });
+        translations.push(t);
+        inliers.push(count);
+        residuals.push(resid);
+        iterations.push(used);
+    }
+    Ok(CloudTracking {
+        trajectory: Trajectory { points },
+        translations,
+        inliers,
+        residuals,
+        iterations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kd_tree_finds_the_nearest_point() {
+        let mut pts = Vec::new();
+        for i in 0..500 {
+            let x = i as f64 * 0.618_034 % 1.0;
+            let y = i as f64 * 0.414_213 % 1.0;
+            let z = i as f64 * 0.732_050 % 1.0;
+            pts.push([x, y, z]);
+        }
+        let tree = KdTree::new(pts.clone());
+        for q in [[0.5, 0.5, 0.5], [0.1, 0.9, 0.3], [1.2, -0.1, 0.5]] {
+            let brute = pts
+                .iter()
+                .map(|p| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                .fold(f64::INFINITY, f64::min);
+            let (d2, j) = tree.nearest(q, f64::INFINITY);
+            assert!((d2 - brute).abs() < 1e-15 && j.is_some());
+        }
+        assert_eq!(tree.nearest([5.0, 5.0, 5.0], 0.01).1, None);
+        let mut near = Vec::new();
+        tree.within([0.5, 0.5, 0.5], 0.04, &mut near);
+        let brute = pts
+            .iter()
+            .filter(|p| (p[0] - 0.5f64).powi(2) + (p[1] - 0.5f64).powi(2) + (p[2] - 0.5f64).powi(2) <= 0.04)
+            .count();
+        assert_eq!(near.len(), brute);
+        assert!(brute > 5);
+    }
+
+    #[test]
+    fn normals_of_a_plane_are_its_normal() {
+        let pts: Vec<[f64; 3]> = (0..400)
+            .map(|i| [(i % 20) as f64 * 0.004, (i / 20) as f64 * 0.004, 0.1])
+            .collect();
+        let tree = KdTree::new(pts);
+        for n in normals(&tree, 0.012) {
+            assert!((n[2].abs() - 1.0).abs() < 1e-9, "{n:?}");
+        }
+    }
+
+    #[test]
+    fn voxel_thinning_averages_cells() {
+        let p = voxel_thin(
+            &[[0.001, 0.001, 0.001], [0.003, 0.003, 0.003], [0.011, 0.0, 0.0]],
+            0.005,
+        );
+        assert_eq!(p.len(), 2);
+        assert!((p[0][0] - 0.002).abs() < 1e-9);
+    }
+}
