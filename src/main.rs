@@ -38,6 +38,10 @@ enum Command {
     /// Run one simulated push trial and write its video, depth before and
     /// after, and true trajectory.
     Push(commands::sim::PushArgs),
+    /// Segment, track and describe recorded push trials: object features
+    /// (O^a, O^b or O^c) and effect features (E^a, E^d or E^b, E^c) as CSV,
+    /// with masks, clouds and trajectories (Sec. 6.2).
+    Perceive(commands::perceive::PerceiveArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +54,7 @@ fn main() -> ExitCode {
         Command::Cv(a) => commands::cv::run(a),
         Command::Render(a) => commands::sim::render(a),
         Command::Push(a) => commands::sim::push(a),
+        Command::Perceive(a) => commands::perceive::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

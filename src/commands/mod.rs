@@ -3,6 +3,7 @@
 pub mod cv;
 pub mod evaluate;
 pub mod learn;
+pub mod perceive;
 pub mod predict;
 pub mod reproduce;
 pub mod sim;

@@ -1,0 +1,122 @@
+//! End to end: `afford push` records simulated trials on both rigs and
+//! `afford perceive` turns their sensor data into named object and effect
+//! features. The simulator's `truth/` is read here only to score.
+
+mod common;
+
+use std::path::Path;
+
+use common::{afford, scratch, stderr, stdout};
+
+fn workspace() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// The true object (x, y) and time of the last physics step, and the start of contact.
+fn truth(dir: &Path) -> ([f64; 2], f64) {
+    let csv = std::fs::read_to_string(dir.join("truth/trajectory.csv")).unwrap();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .enumerate()
+        .filter(|(i, _)| *i != 1)
+        .map(|(_, v)| v.parse().unwrap())
+        .collect();
+    let trial: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth/trial.json")).unwrap()).unwrap();
+    ([last[1], last[2]], trial["contact_interval"][0].as_f64().unwrap())
+}
+
+fn push(dir: &Path, scene: &str, object: &str, out: &str) {
+    let scene = workspace().join(scene);
+    let o = afford(
+        dir,
+        &[
+            "push",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--object",
+            object,
+            "--video-size",
+            "320x240",
+            "--out",
+            out,
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn perceive_reads_pushed_trials_of_both_rigs() {
+    let dir = scratch("perceive");
+    push(&dir, "scenes/katana.toml", "pepsi_can", "trials/katana-can");
+    push(&dir, "scenes/kuka.toml", "biscuit_box", "trials/kuka-box");
+    let o = afford(&dir, &["perceive", "--frames", "trials", "--out", "perceived"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 trial(s) perceived, 0 failed"), "{}", stdout(&o));
+
+    for (trial, rig, first_object, first_effect, n) in [
+        ("katana-can", "katana", "O1a", "E1a", 2 + 9 + 36 + 9 + 3),
+        ("kuka-box", "kuka", "O1c", "E1b", 2 + 49 + 17 + 49),
+    ] {
+        let csv = std::fs::read_to_string(dir.join(format!("perceived/features-{rig}.csv"))).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header.len(), n, "{trial}");
+        assert_eq!(header[2], first_object);
+        assert!(header.contains(&first_effect));
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(row[0], trial);
+        assert_eq!(row.len(), n);
+        let out = dir.join("perceived").join(trial);
+        for f in ["mask_before.png", "object_before.ply", "trajectory.csv"] {
+            assert!(out.join(f).exists(), "{trial}: {f}");
+        }
+        // Scored against the simulator's ground truth.
+        let ([x, y], contact_t) = truth(&dir.join("trials").join(trial));
+        let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        let last: Vec<f64> = traj
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .take(4)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let err = ((last[2] - x).powi(2) + (last[3] - y).powi(2)).sqrt();
+        eprintln!("{trial}: final position error {:.1} mm", err * 1000.0);
+        assert!(
+            err < 0.01,
+            "{trial}: final position {:?} vs true ({x}, {y})",
+            &last[2..4]
+        );
+        let frames = std::fs::read_to_string(dir.join("trials").join(trial).join("sensors/video/frames.csv")).unwrap();
+        let true_frame = frames
+            .lines()
+            .skip(1)
+            .position(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap() >= contact_t)
+            .unwrap();
+        let contact: i64 = row[1].parse().unwrap();
+        eprintln!("{trial}: contact detected at frame {contact}, true {true_frame}");
+        assert!(
+            (contact - true_frame as i64).abs() <= 2,
+            "{trial}: contact {contact} vs {true_frame}"
+        );
+    }
+}
+
+#[test]
+fn perceive_reports_failures_per_trial() {
+    let dir = scratch("perceive-errors");
+    std::fs::create_dir_all(dir.join("broken/sensors/cameras")).unwrap();
+    let o = afford(&dir, &["perceive", "--frames", "broken", "--out", "p"]);
+    assert!(!o.status.success());
+    let failures = std::fs::read_to_string(dir.join("p/failures.csv")).unwrap();
+    assert!(failures.starts_with("trial,error\nbroken,"), "{failures}");
+    assert!(failures.contains("before"), "{failures}");
+    let o = afford(&dir, &["perceive", "--frames", "nowhere"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("nowhere"), "{}", stderr(&o));
+}
