@@ -4,31 +4,7 @@
 
 mod common;
 
-use std::path::Path;
-
-use afford_learner::synthetic::three_class_dual_view;
-use common::{afford, scratch, stderr, stdout};
-
-fn write_csv(path: &Path) {
-    let d = three_class_dual_view(11);
-    let mut s = String::new();
-    let head: Vec<String> = (1..=13)
-        .map(|i| format!("x{i}"))
-        .chain((1..=13).map(|i| format!("y{i}")))
-        .chain(["kind".to_string()])
-        .collect();
-    s.push_str(&head.join(","));
-    s.push('\n');
-    for i in 0..d.len() {
-        let row: Vec<String> = d.inputs[i].iter().chain(&d.outputs[i]).map(|v| v.to_string()).collect();
-        s.push_str(&format!(
-            "{},{}\n",
-            row.join(","),
-            ["rolls", "slides", "topples"][d.labels[i]]
-        ));
-    }
-    std::fs::write(path, s).unwrap();
-}
+use common::{afford, scratch, stderr, stdout, write_three_class_csv};
 
 #[test]
 fn learn_with_no_arguments_runs_on_the_embedded_data_and_saves() {
@@ -50,7 +26,7 @@ fn learn_with_no_arguments_runs_on_the_embedded_data_and_saves() {
 #[test]
 fn learn_and_predict_from_a_users_csv() {
     let dir = scratch("csv");
-    write_csv(&dir.join("pushes.csv"));
+    write_three_class_csv(&dir.join("pushes.csv"), 11);
     let o = afford(
         &dir,
         &[

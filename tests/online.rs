@@ -3,34 +3,12 @@
 
 mod common;
 
-use std::path::Path;
-
-use afford_learner::synthetic::three_class_dual_view;
-use common::{afford, scratch, stderr, stdout};
-
-fn write_csv(path: &Path) {
-    let d = three_class_dual_view(5);
-    let head: Vec<String> = (1..=13)
-        .map(|i| format!("x{i}"))
-        .chain((1..=13).map(|i| format!("y{i}")))
-        .chain(["kind".to_string()])
-        .collect();
-    let mut s = head.join(",") + "\n";
-    for i in 0..d.len() {
-        let row: Vec<String> = d.inputs[i].iter().chain(&d.outputs[i]).map(|v| v.to_string()).collect();
-        s.push_str(&format!(
-            "{},{}\n",
-            row.join(","),
-            ["rolls", "slides", "topples"][d.labels[i]]
-        ));
-    }
-    std::fs::write(path, s).unwrap();
-}
+use common::{afford, scratch, stderr, stdout, write_three_class_csv};
 
 #[test]
 fn evaluate_writes_curves_runs_and_figures_for_a_users_csv() {
     let dir = scratch("evaluate");
-    write_csv(&dir.join("pushes.csv"));
+    write_three_class_csv(&dir.join("pushes.csv"), 5);
     let o = afford(
         &dir,
         &[
@@ -75,7 +53,7 @@ fn evaluate_writes_curves_runs_and_figures_for_a_users_csv() {
 #[test]
 fn evaluate_errors_name_the_problem() {
     let dir = scratch("evaluate-errors");
-    write_csv(&dir.join("pushes.csv"));
+    write_three_class_csv(&dir.join("pushes.csv"), 5);
     let base = [
         "evaluate",
         "--data",

@@ -37,3 +37,25 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Writes the three-class dual-view set (Sec. 7.2.1.1, drawn from `seed`) as
+/// a user's CSV: columns x1…x13, y1…y13 and a label column `kind`
+/// (rolls / slides / topples).
+pub fn write_three_class_csv(path: &Path, seed: u64) {
+    let d = afford_learner::synthetic::three_class_dual_view(seed);
+    let head: Vec<String> = (1..=13)
+        .map(|i| format!("x{i}"))
+        .chain((1..=13).map(|i| format!("y{i}")))
+        .chain(["kind".to_string()])
+        .collect();
+    let mut s = head.join(",") + "\n";
+    for i in 0..d.len() {
+        let row: Vec<String> = d.inputs[i].iter().chain(&d.outputs[i]).map(|v| v.to_string()).collect();
+        s.push_str(&format!(
+            "{},{}\n",
+            row.join(","),
+            ["rolls", "slides", "topples"][d.labels[i]]
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}

@@ -115,25 +115,23 @@ fn segment_still(still: &Still, params: &SegmentParams) -> Result<Segmentation> 
 
 /// The depth camera of `before/`: the one camera there that recorded depth.
 fn depth_camera(folder: &TrialFolder) -> Result<Still> {
-    let mut found = None;
-    for name in folder.still_cameras("before")? {
-        let s = folder.still("before", &name)?;
-        if s.depth.is_some() {
-            if found.is_some() {
-                return Err(PerceptionError::InvalidInput(format!(
-                    "{}: more than one depth camera in sensors/before/",
-                    folder.root().display()
-                )));
-            }
-            found = Some(s);
-        }
-    }
-    found.ok_or_else(|| {
-        PerceptionError::InvalidInput(format!(
+    let names: Vec<String> = folder
+        .still_cameras("before")?
+        .into_iter()
+        .filter(|n| folder.has_depth("before", n))
+        .collect();
+    match names.as_slice() {
+        [name] => folder.still("before", name),
+        [] => Err(PerceptionError::InvalidInput(format!(
             "{}: no depth image in sensors/before/",
             folder.root().display()
-        ))
-    })
+        ))),
+        _ => Err(PerceptionError::InvalidInput(format!(
+            "{}: more than one depth camera in sensors/before/ ({})",
+            folder.root().display(),
+            names.join(", ")
+        ))),
+    }
 }
 
 fn windows_of(traj: &Trajectory, what: &str) -> Result<Vec<ImageWindow>> {

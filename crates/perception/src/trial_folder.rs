@@ -199,6 +199,11 @@ impl TrialFolder {
         Ok(names)
     }
 
+    /// Whether camera `name` recorded a depth image in `stage`.
+    pub fn has_depth(&self, stage: &str, name: &str) -> bool {
+        self.sensors().join(stage).join(format!("{name}_depth.png")).exists()
+    }
+
     /// Reads camera `name`'s still images in `stage`; an error if there are none.
     pub fn still(&self, stage: &str, name: &str) -> Result<Still> {
         let dir = self.sensors().join(stage);
@@ -328,6 +333,7 @@ mod tests {
         .unwrap();
         let t = TrialFolder::open(dir.path()).unwrap();
         assert_eq!(t.still_cameras("before").unwrap(), vec!["cam"]);
+        assert!(t.has_depth("before", "cam") && !t.has_depth("after", "cam"));
         let st = t.still("before", "cam").unwrap();
         let d = st.depth.unwrap();
         assert!(d.data[0].is_nan());

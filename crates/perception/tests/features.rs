@@ -15,6 +15,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+mod common;
+
 // ---------------------------------------------------------------- trajectories
 
 fn trajectory(n: usize, fps: f64, f: impl Fn(f64) -> [f64; 3]) -> Trajectory {
@@ -497,34 +499,14 @@ fn appearance_errors_are_typed() {
 // ---------------------------------------------------------------- Fig. 7.16
 
 mod katana {
-    use afford_perception::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, Rigid};
+    use super::common::{sensor_inputs, workspace};
+    use afford_perception::cloud::depth_to_table_cloud;
     use afford_perception::cluster::{largest_cluster, MeanShiftParams};
     use afford_perception::features3d::{object_features_b, part_surfaces, Features3dParams, Part};
     use afford_perception::plane::{ransac_plane, RansacParams};
     use afford_sim::capture::{render_background, render_pre_push};
     use afford_sim::scene::Scene;
     use afford_sim::trial::TrialRequest;
-
-    fn workspace() -> std::path::PathBuf {
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-    }
-
-    fn sensor_inputs(f: &afford_sim::sensor::Frames) -> (DepthImage, Intrinsics, Rigid) {
-        let d = f.depth.as_ref().expect("depth");
-        let i = f.camera.intrinsics;
-        (
-            DepthImage::new(d.width, d.height, d.data.clone()).unwrap(),
-            Intrinsics {
-                width: i.width,
-                height: i.height,
-                fx: i.fx,
-                fy: i.fy,
-                cx: i.cx,
-                cy: i.cy,
-            },
-            Rigid(f.camera.camera_to_world),
-        )
-    }
 
     /// Objects of the Katana catalogue that are round across the push (they
     /// roll in the thesis's experiment, Fig. 7.15–7.16); the rest are boxes.

@@ -5,6 +5,10 @@
 //! error, and the contact frame. Prints one line per object; the figures
 //! are in the crate README.
 
+mod common;
+
+use common::workspace;
+
 use afford_perception::perceive::{perceive_trial, PerceiveParams, Rig};
 use afford_perception::shape2d::BinaryMask;
 use afford_perception::trial_folder::TrialFolder;
@@ -12,10 +16,6 @@ use afford_sim::capture::{run_trial, CaptureOptions};
 use afford_sim::output::write_trial;
 use afford_sim::scene::Scene;
 use afford_sim::trial::{GroundTruth, Outcome, TrialRequest};
-
-fn workspace() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn truth_at(g: &GroundTruth, t: f64) -> [f64; 3] {
     let s = &g.steps;

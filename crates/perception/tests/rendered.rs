@@ -1,17 +1,17 @@
 //! Perception on frames rendered by afford-sim. The simulator's ground truth
 //! (table plane z = 0, instance masks) is used here only to score the result.
 
+mod common;
+
 use std::sync::OnceLock;
 
-use afford_perception::cloud::{depth_to_table_cloud, read_ply, DepthImage, Intrinsics, PointCloud, Rigid};
+use common::{sensor_inputs, workspace};
+
+use afford_perception::cloud::{depth_to_table_cloud, read_ply, PointCloud};
 use afford_perception::plane::{ransac_plane, remove_inliers, PlaneFit, RansacParams};
 use afford_sim::capture::{render_pre_push, PrePush};
 use afford_sim::scene::Scene;
 use afford_sim::trial::TrialRequest;
-
-fn workspace() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn kuka_pre_push() -> &'static PrePush {
     static PRE: OnceLock<PrePush> = OnceLock::new();
@@ -25,24 +25,6 @@ fn kuka_pre_push() -> &'static PrePush {
         };
         render_pre_push(&scene, &req).expect("render")
     })
-}
-
-/// Converts the sensor part of the simulator's frames (intrinsics, extrinsics, depth).
-pub fn sensor_inputs(f: &afford_sim::sensor::Frames) -> (DepthImage, Intrinsics, Rigid) {
-    let d = f.depth.as_ref().expect("depth");
-    let i = f.camera.intrinsics;
-    (
-        DepthImage::new(d.width, d.height, d.data.clone()).unwrap(),
-        Intrinsics {
-            width: i.width,
-            height: i.height,
-            fx: i.fx,
-            fy: i.fy,
-            cx: i.cx,
-            cy: i.cy,
-        },
-        Rigid(f.camera.camera_to_world),
-    )
 }
 
 /// The table-frame cloud of the first depth frame in `frames` and its

@@ -2,7 +2,11 @@
 //! object of both rigs, scored against the simulator's instance masks. The
 //! ground truth (masks, table plane z = 0) is used here only to score.
 
+mod common;
+
 use std::sync::OnceLock;
+
+use common::workspace;
 
 use afford_perception::cloud::{DepthImage, Intrinsics, Rigid};
 use afford_perception::graphcut::ImageRef;
@@ -16,10 +20,6 @@ use afford_sim::trial::TrialRequest;
 const OBJECT_ID: u8 = 4;
 /// Seed of the rendered frames (jitter and sensor noise).
 const RENDER_SEED: u64 = 5;
-
-fn workspace() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 struct Rendered {
     scene: &'static str,
@@ -60,20 +60,8 @@ struct Inputs {
 }
 
 fn inputs(f: &afford_sim::sensor::Frames) -> Inputs {
-    let d = f.depth.as_ref().expect("depth");
-    let i = f.camera.intrinsics;
-    Inputs {
-        depth: DepthImage::new(d.width, d.height, d.data.clone()).unwrap(),
-        k: Intrinsics {
-            width: i.width,
-            height: i.height,
-            fx: i.fx,
-            fy: i.fy,
-            cx: i.cx,
-            cy: i.cy,
-        },
-        cam: Rigid(f.camera.camera_to_world),
-    }
+    let (depth, k, cam) = common::sensor_inputs(f);
+    Inputs { depth, k, cam }
 }
 
 fn run(r: &Rendered, params: &SegmentParams) -> (afford_perception::Result<Segmentation>, BinaryMask) {

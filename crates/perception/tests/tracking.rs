@@ -6,7 +6,11 @@
 //! frame. The ground truth (object pose per physics step, the arm–object
 //! contact interval) is used only to score.
 
-use afford_perception::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
+mod common;
+
+use common::{depth, intrinsics, workspace};
+
+use afford_perception::cloud::{depth_to_table_cloud, DepthImage, PointCloud, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
     resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
@@ -16,12 +20,7 @@ use afford_perception::trajectory::{ImageWindow, Trajectory};
 use afford_perception::PerceptionError;
 use afford_sim::capture::{run_trial, CaptureOptions, Trial};
 use afford_sim::scene::Scene;
-use afford_sim::sensor::Frames;
 use afford_sim::trial::{GroundTruth, Outcome, TrialRequest};
-
-fn workspace() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn trial(scene: &str, object: &str, seed: u64) -> Trial {
     let s = Scene::load(workspace().join(format!("scenes/{scene}.toml"))).expect("scene");
@@ -40,23 +39,6 @@ fn trial(scene: &str, object: &str, seed: u64) -> Trial {
     let t = run_trial(&s, &req, &opts).expect("trial");
     assert_eq!(t.truth.ground.outcome, Outcome::Completed, "{scene}/{object}");
     t
-}
-
-fn intrinsics(f: &Frames) -> Intrinsics {
-    let i = f.camera.intrinsics;
-    Intrinsics {
-        width: i.width,
-        height: i.height,
-        fx: i.fx,
-        fy: i.fy,
-        cx: i.cx,
-        cy: i.cy,
-    }
-}
-
-fn depth(f: &Frames) -> DepthImage {
-    let d = f.depth.as_ref().expect("depth");
-    DepthImage::new(d.width, d.height, d.data.clone()).unwrap()
 }
 
 /// The caller's pre-push segmentation, from sensor data only: the depth

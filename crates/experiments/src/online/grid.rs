@@ -568,61 +568,66 @@ impl Model {
             }
             Model::Lvq { lvq, scaler } => {
                 let cb = lvq.codebook();
-                let lambda = supervised_frc(cb.prototypes(), cb.dim(), lvq.labels(), lvq.correct_wins(), classes);
-                let wins = lvq.correct_wins();
-                let any_won = wins.iter().any(|&w| w > 0);
-                let out = Variant::ALL.map(|v| {
-                    let metric: &[f64] = if v.frc { &lambda } else { cb.relevances() };
-                    let correct = test
-                        .inputs
-                        .iter()
-                        .zip(test.labels)
-                        .filter(|(x, &t)| {
-                            let xs = scaler.transform(x);
-                            let j = nearest(cb.prototypes(), cb.dim(), metric, &xs, |i| {
-                                !v.pc || !any_won || wins[i] > 0
-                            });
-                            j.map(|j| lvq.labels()[j]) == Some(t)
-                        })
-                        .count();
-                    Score {
-                        discovery: None,
-                        prediction: correct as f64 / test.inputs.len().max(1) as f64,
-                        k_star: None,
-                    }
-                });
-                Ok((out, lambda))
+                let model = Labelled {
+                    prototypes: cb.prototypes(),
+                    dim: cb.dim(),
+                    labels: lvq.labels(),
+                    relevances: cb.relevances(),
+                    correct_wins: lvq.correct_wins(),
+                };
+                Ok(model.score(scaler, test, classes))
             }
             Model::Srng {
                 srng,
                 scaler,
                 correct_wins,
             } => {
-                let lambda = supervised_frc(srng.prototypes(), srng.dim(), srng.labels(), correct_wins, classes);
-                let any_won = correct_wins.iter().any(|&w| w > 0);
-                let out = Variant::ALL.map(|v| {
-                    let metric: &[f64] = if v.frc { &lambda } else { srng.relevances() };
-                    let correct = test
-                        .inputs
-                        .iter()
-                        .zip(test.labels)
-                        .filter(|(x, &t)| {
-                            let xs = scaler.transform(x);
-                            let j = nearest(srng.prototypes(), srng.dim(), metric, &xs, |i| {
-                                !v.pc || !any_won || correct_wins[i] > 0
-                            });
-                            j.map(|j| srng.labels()[j]) == Some(t)
-                        })
-                        .count();
-                    Score {
-                        discovery: None,
-                        prediction: correct as f64 / test.inputs.len().max(1) as f64,
-                        k_star: None,
-                    }
-                });
-                Ok((out, lambda))
+                let model = Labelled {
+                    prototypes: srng.prototypes(),
+                    dim: srng.dim(),
+                    labels: srng.labels(),
+                    relevances: srng.relevances(),
+                    correct_wins,
+                };
+                Ok(model.score(scaler, test, classes))
             }
         }
+    }
+}
+
+/// A fully-supervised learner's prototypes, labels, metric and correct-win
+/// counts: all that PC and FRC need.
+struct Labelled<'a> {
+    prototypes: &'a [f64],
+    dim: usize,
+    labels: &'a [usize],
+    relevances: &'a [f64],
+    correct_wins: &'a [u64],
+}
+
+impl Labelled<'_> {
+    /// Accuracy on the test fold in the four [`Variant`]s, and the FRC weights.
+    fn score(&self, scaler: &MinMaxScaler, test: &TestSet<'_>, classes: usize) -> ([Score; 4], Vec<f64>) {
+        let lambda = supervised_frc(self.prototypes, self.dim, self.labels, self.correct_wins, classes);
+        let any_won = self.correct_wins.iter().any(|&w| w > 0);
+        let scaled: Vec<Vec<f64>> = test.inputs.iter().map(|x| scaler.transform(x)).collect();
+        let out = Variant::ALL.map(|v| {
+            let metric: &[f64] = if v.frc { &lambda } else { self.relevances };
+            let correct = scaled
+                .iter()
+                .zip(test.labels)
+                .filter(|(xs, &t)| {
+                    let keep = |i: usize| !v.pc || !any_won || self.correct_wins[i] > 0;
+                    nearest(self.prototypes, self.dim, metric, xs, keep).map(|j| self.labels[j]) == Some(t)
+                })
+                .count();
+            Score {
+                discovery: None,
+                prediction: correct as f64 / test.inputs.len().max(1) as f64,
+                k_star: None,
+            }
+        });
+        (out, lambda)
     }
 }
 
