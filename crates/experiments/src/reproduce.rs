@@ -167,7 +167,9 @@ fn check_counts(opts: &Options) -> Result<()> {
     Ok(())
 }
 
-fn write_file(path: &Path, text: &str) -> Result<()> {
+/// Writes `text` to `path` through a temporary file renamed into place, so a
+/// reader never sees a half-written file; errors name the file.
+pub(crate) fn write_file(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension("tmp");
     let err = |e: std::io::Error| ExperimentError::Write {
         path: path.display().to_string(),

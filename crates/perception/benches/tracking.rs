@@ -11,7 +11,10 @@
 //!
 //! `cargo bench -p afford-perception --bench tracking`
 
-use afford_perception::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use afford_perception::cloud::{depth_to_table_cloud, DepthImage, PointCloud, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
     resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
@@ -20,8 +23,8 @@ use afford_perception::tracking::{
 use afford_perception::trajectory::ImageWindow;
 use afford_sim::capture::{run_trial, CaptureOptions, Trial};
 use afford_sim::scene::Scene;
-use afford_sim::sensor::Frames;
 use afford_sim::trial::TrialRequest;
+use common::{depth, intrinsics};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 /// A trial of the scene's default pose and push; `speed` (m/s) overrides
@@ -46,23 +49,6 @@ fn trial(scene: &str, object: &str, speed: Option<f32>) -> Trial {
         background: true,
     };
     run_trial(&s, &req, &opts).expect("trial")
-}
-
-fn intrinsics(f: &Frames) -> Intrinsics {
-    let i = f.camera.intrinsics;
-    Intrinsics {
-        width: i.width,
-        height: i.height,
-        fx: i.fx,
-        fy: i.fy,
-        cx: i.cx,
-        cy: i.cy,
-    }
-}
-
-fn depth(f: &Frames) -> DepthImage {
-    let d = f.depth.as_ref().expect("depth");
-    DepthImage::new(d.width, d.height, d.data.clone()).expect("depth")
 }
 
 /// The pre-push object cloud (the caller's segmentation, sensor data

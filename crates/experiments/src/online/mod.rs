@@ -56,6 +56,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cv::{complement, derive_seed, stratified_kfold};
 use crate::error::{ExperimentError, Result};
+use crate::reproduce::write_file;
 use grid::{BuildSpec, TestSet};
 
 /// How a learner grid is evaluated online.
@@ -434,14 +435,6 @@ pub fn write_curves_csv(path: &std::path::Path, result: &OnlineResult) -> Result
         }
     }
     write_file(path, &s)
-}
-
-/// Writes `contents` to `path`, naming the file in the error.
-pub(crate) fn write_file(path: &std::path::Path, contents: &str) -> Result<()> {
-    std::fs::write(path, contents).map_err(|e| ExperimentError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
 }
 
 #[cfg(test)]

@@ -10,8 +10,9 @@ use indicatif::ProgressBar;
 
 use super::figures::write_figures;
 use super::grid::{GridLearner, Rates};
-use super::{evaluate_online, write_curves_csv, write_file, DualView, OnlineProtocol, OnlineResult, RunResult};
+use super::{evaluate_online, write_curves_csv, DualView, OnlineProtocol, OnlineResult, RunResult};
 use crate::error::{ExperimentError, Result};
+use crate::reproduce::write_file;
 
 /// An experiment of Sec. 7.2.3: a dataset, its protocol and its learners.
 #[derive(Debug, Clone)]
