@@ -9,9 +9,8 @@ use common::{afford, scratch, text};
 #[test]
 fn shortened_table_7_2_writes_csv_json_and_figure() {
     let dir = scratch("t72");
-    let o = afford(
-        &dir,
-        &[
+    let run = |extra: &[&str]| {
+        let mut args = vec![
             "reproduce",
             "table-7.2",
             "--trials",
@@ -21,8 +20,11 @@ fn shortened_table_7_2_writes_csv_json_and_figure() {
             "--datasets",
             "iris",
             "--quiet",
-        ],
-    );
+        ];
+        args.extend_from_slice(extra);
+        afford(&dir, &args)
+    };
+    let o = run(&[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let out = text(&o.stdout);
     assert!(
@@ -39,26 +41,28 @@ fn shortened_table_7_2_writes_csv_json_and_figure() {
     assert_eq!(json["complete"], true);
     assert!(base.join("figures/figure-7.1-iris.png").exists());
     // the same seed gives the same numbers
-    let again = afford(
-        &dir,
-        &[
-            "reproduce",
-            "table-7.2",
-            "--trials",
-            "1",
-            "--epochs",
-            "1",
-            "--datasets",
-            "iris",
-            "--quiet",
-            "--out",
-            "b",
-            "--threads",
-            "1",
-        ],
-    );
+    let again = run(&["--out", "b", "--threads", "1"]);
     assert!(again.status.success(), "{}", text(&again.stderr));
     assert_eq!(csv, std::fs::read_to_string(dir.join("b/results.csv")).unwrap());
+    assert_eq!(json["protocol"]["glvq_gradient"], "relevance-weighted");
+
+    // the printed GLVQ step changes only the GLVQ learners with an adapting metric
+    let printed = run(&["--out", "p", "--glvq-gradient", "as-printed"]);
+    assert!(printed.status.success(), "{}", text(&printed.stderr));
+    let p_csv = std::fs::read_to_string(dir.join("p/results.csv")).unwrap();
+    let p_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("p/results.json")).unwrap()).unwrap();
+    assert_eq!(p_json["protocol"]["glvq_gradient"], "as-printed");
+    let mut differ = 0;
+    for (a, b) in csv.lines().zip(p_csv.lines()).skip(1) {
+        let learner = a.split(',').nth(2).unwrap();
+        if ["GRLVQ", "FC1GLVQ", "FC2GLVQ"].contains(&learner) {
+            differ += usize::from(a != b);
+        } else {
+            assert_eq!(a, b, "{learner} must not depend on the GLVQ step");
+        }
+    }
+    assert!(differ > 0, "the two readings gave the same relevance-GLVQ cells");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -148,20 +152,19 @@ fn bad_input_gives_clear_errors() {
     let o = afford(&dir, &["reproduce", "table-7.2", "--datasets", "mnist", "--quiet"]);
     let e = text(&o.stderr);
     assert!(!o.status.success() && e.contains("unknown dataset `mnist`"), "{e}");
-    let o = afford(
-        &dir,
-        &[
-            "cv",
-            "--data",
-            "one.csv",
-            "--label",
-            "kind",
-            "--learners",
-            "XLVQ",
-            "--quiet",
-        ],
-    );
+    let cv = |extra: &[&str]| {
+        let mut args = vec!["cv", "--data", "one.csv", "--label", "kind", "--quiet"];
+        args.extend_from_slice(extra);
+        afford(&dir, &args)
+    };
+    let o = cv(&["--learners", "XLVQ"]);
     assert!(text(&o.stderr).contains("unknown learner `XLVQ`"));
+    let o = cv(&["--glvq-gradient", "weighted"]);
+    let e = text(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("--glvq-gradient") && e.contains("relevance-weighted"),
+        "{e}"
+    );
     assert!(!dir.join("out").exists() || std::fs::read_dir(dir.join("out")).unwrap().next().is_none());
     std::fs::remove_dir_all(&dir).ok();
 }

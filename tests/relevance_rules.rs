@@ -6,7 +6,7 @@
 use afford_learner::codebook::Codebook;
 use afford_learner::lattice::{Lattice, LatticeShape};
 use afford_learner::learner::{LearnerKind, LearnerParams, SelfSupervisedLearner};
-use afford_learner::lvq::{balanced_labels, LvqParams, LvqRule, SupervisedLvq};
+use afford_learner::lvq::{balanced_labels, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
 use afford_learner::scaling::MinMaxScaler;
 use afford_learner::schedule::Schedule;
 use afford_learner::synthetic::three_class_dual_view;
@@ -93,7 +93,7 @@ fn accuracy(predict: impl Fn(&[f64]) -> usize) -> f64 {
 #[test]
 fn every_rule_finds_the_two_informative_features_in_supervised_lvq() {
     let lvq1 = LvqRule::Lvq1;
-    let glvq = LvqRule::Glvq { steepness: 1.0 };
+    let glvq = LvqRule::GLVQ;
     let labels = balanced_labels(10, 2);
     let cases: Vec<(LvqRule, AnyRule, &str, f64)> = vec![
         (lvq1, Rlvq { beta: 0.01 }.into(), "RLVQ1", 0.5),
@@ -188,6 +188,48 @@ fn fc2_in_the_self_supervised_learner() {
 }
 
 #[test]
+fn the_glvq_gradient_choice_matters_only_under_an_adapting_metric() {
+    // Self-supervised GLVQ (Eqs. 4.51–4.52): with the Euclidean metric the
+    // two readings of the prototype step are one update (bit-identical
+    // learners); with FC2 adapting the input metric they differ.
+    let data = three_class_dual_view(5);
+    let epochs = 4;
+    let train = |gradient: GlvqGradient, fc2: bool| {
+        let mut p = LearnerParams::thesis(LearnerKind::SsGlvq, 13, 13, (epochs * data.len()) as u64);
+        p.glvq_gradient = gradient;
+        p.input.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.inputs).unwrap());
+        p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.outputs).unwrap());
+        let m = p.input.rows * p.input.cols;
+        let rule = if fc2 {
+            AnyRule::Fc2(Fc2::self_supervised(m, 13))
+        } else {
+            AnyRule::None
+        };
+        let mut l = SelfSupervisedLearner::with_relevance(p, rule).unwrap();
+        for _ in 0..epochs {
+            for i in 0..data.len() {
+                l.partial_fit(&data.inputs[i], &data.outputs[i]).unwrap();
+            }
+        }
+        l.input().codebook().prototypes().to_vec()
+    };
+    assert_eq!(
+        train(GlvqGradient::AsPrinted, false),
+        train(GlvqGradient::RelevanceWeighted, false)
+    );
+    let (printed, weighted) = (
+        train(GlvqGradient::AsPrinted, true),
+        train(GlvqGradient::RelevanceWeighted, true),
+    );
+    assert!(weighted.iter().all(|v| v.is_finite()));
+    let moved: f64 = printed.iter().zip(&weighted).map(|(a, b)| (a - b).abs()).sum();
+    assert!(
+        moved > 1e-3,
+        "the readings gave the same prototypes under FC2 ({moved})"
+    );
+}
+
+#[test]
 fn trained_rules_survive_a_json_round_trip() {
     let labels = balanced_labels(10, 2);
     for rule in [
@@ -197,7 +239,7 @@ fn trained_rules_survive_a_json_round_trip() {
         AnyRule::Fc2(Fc2::supervised(labels.clone())),
     ] {
         let base = if matches!(rule, AnyRule::Grlvq(_)) {
-            LvqRule::Glvq { steepness: 1.0 }
+            LvqRule::GLVQ
         } else {
             LvqRule::Lvq1
         };

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 use afford_experiments::protocol::LearnerKind;
 use afford_experiments::reproduce::{self, Options};
 use afford_experiments::Dataset;
+use afford_learner::lvq::GlvqGradient;
 
-use super::reproduce::{command_line, emit, progress_bar, set_threads};
+use super::reproduce::{command_line, emit, parse_glvq_gradient, progress_bar, set_threads};
 use super::CliError;
 
 /// Arguments of `afford cv`.
@@ -41,6 +42,10 @@ pub struct CvArgs {
     /// Output folder for CSV and JSON.
     #[arg(long, default_value = "out/cv")]
     pub out: PathBuf,
+    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed` or
+    /// `relevance-weighted` (see `afford reproduce --help`).
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    pub glvq_gradient: GlvqGradient,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -61,6 +66,7 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
         datasets: Vec::new(),
         regimes: a.regimes,
         learners: LearnerKind::parse_list(&a.learners)?,
+        glvq_gradient: a.glvq_gradient,
         command: command_line(),
     };
     let pb = progress_bar(a.quiet);

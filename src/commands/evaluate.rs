@@ -9,8 +9,9 @@ use afford_experiments::online::{
     OnlineResult, Preset, Rates,
 };
 
-use super::reproduce::{command_line, emit, progress_bar, set_threads, ReproduceArgs, Which};
+use super::reproduce::{command_line, emit, parse_glvq_gradient, progress_bar, set_threads, ReproduceArgs, Which};
 use super::CliError;
+use afford_learner::lvq::GlvqGradient;
 
 /// Arguments of `afford evaluate`.
 #[derive(Debug, clap::Args)]
@@ -56,6 +57,11 @@ pub struct EvaluateArgs {
     /// feeding the Sec. 5.3.2.1 output relevance back once per epoch.
     #[arg(long)]
     pub fixed_output_metric: bool,
+    /// The prototype step of the GLVQ learners under an adapting metric
+    /// (GRLVQ, FC1GLVQ, FC2GLVQ, and SSGLVQ with GRLVQ or FC2):
+    /// `relevance-weighted` or `as-printed` (see `afford reproduce --help`).
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    pub glvq_gradient: GlvqGradient,
     /// Output folder.
     #[arg(long, default_value = "out/evaluate")]
     pub out: PathBuf,
@@ -109,6 +115,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
         } else {
             (planned / 10).max(1)
         }),
+        glvq_gradient: a.glvq_gradient,
         seed: a.seed,
     };
     let pb = progress_bar(a.quiet);
@@ -186,6 +193,7 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     let mut results: Vec<(String, OnlineResult)> = Vec::new();
     let mut text = String::new();
     for mut p in presets {
+        p.protocol.glvq_gradient = a.glvq_gradient;
         if let Some(t) = a.trials {
             p.protocol.trials = t;
         }

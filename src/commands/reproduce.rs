@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use afford_experiments::protocol::LearnerKind;
 use afford_experiments::reproduce::{self, Options};
 use afford_experiments::svm::SvmGrid;
+use afford_learner::lvq::GlvqGradient;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::CliError;
@@ -62,12 +63,24 @@ pub struct ReproduceArgs {
     /// synthetic, learners of the grid by short name or notation.
     #[arg(long)]
     pub learners: Option<String>,
+    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed`
+    /// (Eqs. 4.44–4.45 as the thesis prints them) or `relevance-weighted`
+    /// (Λ(x − w), as in Hammer & Villmann's GRLVQ, the thesis's [69]).
+    /// Plain GLVQ is the same under both. For synthetic, also SSGLVQ with
+    /// GRLVQ or FC2.
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    pub glvq_gradient: GlvqGradient,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--glvq-gradient`'s parser.
+pub fn parse_glvq_gradient(s: &str) -> Result<GlvqGradient, String> {
+    GlvqGradient::parse(s).map_err(|e| e.to_string())
 }
 
 /// A progress bar on stderr (hidden when `quiet` or stderr is not a terminal).
@@ -135,6 +148,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         datasets: a.datasets,
         regimes: a.regimes,
         learners,
+        glvq_gradient: a.glvq_gradient,
         command: command_line(),
     };
     let pb = progress_bar(a.quiet);

@@ -28,7 +28,7 @@
 
 use afford_learner::codebook::Codebook;
 use afford_learner::lattice::{Lattice, LatticeShape};
-use afford_learner::lvq::{balanced_labels, class_mean_prototypes, LvqParams, LvqRule, SupervisedLvq};
+use afford_learner::lvq::{balanced_labels, class_mean_prototypes, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
 use afford_learner::relevance::RelevanceRule;
 use afford_learner::schedule::Schedule;
 use afford_relevance::fc1::Fc1;
@@ -190,7 +190,8 @@ impl LearnerKind {
     /// weights). `steps` is the planned number of training samples (SRNG
     /// anneals its neighbourhood range over them: `α⁺ = alpha`,
     /// `α⁻ = alpha/2`, `γ` from half the prototypes per class to 0.01,
-    /// [`SrngParams::annealed`]).
+    /// [`SrngParams::annealed`]). `gradient` is the GLVQ learners'
+    /// prototype step ([`GlvqGradient`]; the same for plain GLVQ).
     pub fn build(
         &self,
         codebook: Codebook,
@@ -198,13 +199,17 @@ impl LearnerKind {
         alpha: f64,
         beta: f64,
         steps: u64,
+        gradient: GlvqGradient,
     ) -> Result<Box<dyn OnlineClassifier>> {
         let lvq1 = LvqParams {
             rule: LvqRule::Lvq1,
             alpha: Schedule::Constant(alpha),
         };
         let glvq = LvqParams {
-            rule: LvqRule::Glvq { steepness: 1.0 },
+            rule: LvqRule::Glvq {
+                steepness: 1.0,
+                gradient,
+            },
             alpha: Schedule::Constant(alpha),
         };
         Ok(match self {
@@ -350,6 +355,10 @@ pub struct Protocol {
     pub prototypes: usize,
     /// Master seed; every trial and fold derives its own.
     pub seed: u64,
+    /// The prototype step of the GLVQ learners with an adaptive metric
+    /// (GRLVQ, FC1GLVQ, FC2GLVQ); relevance-weighted by default.
+    #[serde(default = "GlvqGradient::before_choice")]
+    pub glvq_gradient: GlvqGradient,
 }
 
 impl Default for Protocol {
@@ -358,6 +367,7 @@ impl Default for Protocol {
             folds: 10,
             prototypes: 10,
             seed: 1,
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
         }
     }
 }
@@ -454,7 +464,14 @@ fn run_fold(
     let mut out = Vec::with_capacity(learners.len());
     for kind in learners {
         let steps = (regime.epochs * fold.train_x.len()) as u64;
-        let mut learner = kind.build(codebook.clone(), labels.clone(), regime.alpha, regime.beta, steps)?;
+        let mut learner = kind.build(
+            codebook.clone(),
+            labels.clone(),
+            regime.alpha,
+            regime.beta,
+            steps,
+            protocol.glvq_gradient,
+        )?;
         let mut order_rng = ChaCha8Rng::seed_from_u64(derive_seed(base, &[2]));
         let mut order: Vec<usize> = (0..fold.train_x.len()).collect();
         for _ in 0..regime.epochs {

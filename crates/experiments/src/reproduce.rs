@@ -16,6 +16,7 @@ use crate::error::{ExperimentError, Result};
 use crate::protocol::{evaluate, CellResult, LearnerKind, Protocol, Regime};
 use crate::reference::{row_of, ROWS, TABLE_7_2, TABLE_7_3};
 use crate::svm::{evaluate_svm, SvmGrid};
+use afford_learner::lvq::GlvqGradient;
 
 /// Where a cell's mean lies relative to the thesis's band `mean ± s.d.`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -109,6 +110,8 @@ pub struct Options {
     pub regimes: Vec<String>,
     /// Learners to run (Table 7.2 only); empty: the eight of the table.
     pub learners: Vec<LearnerKind>,
+    /// The GLVQ learners' prototype step.
+    pub glvq_gradient: GlvqGradient,
     /// The command line, recorded in the outputs.
     pub command: String,
 }
@@ -242,8 +245,12 @@ pub fn render_7_2(report: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "{} — ours: {} trial(s) × {}-fold, {} epoch(s){thesis}",
-            r.title, r.trials, report.protocol.folds, r.epochs
+            "{} — ours: {} trial(s) × {}-fold, {} epoch(s), {} GLVQ step{thesis}",
+            r.title,
+            r.trials,
+            report.protocol.folds,
+            r.epochs,
+            report.protocol.glvq_gradient.name()
         );
         let mut dsets: Vec<String> = Vec::new();
         for c in &cells {
@@ -316,8 +323,15 @@ pub fn markdown_7_2(report: &Report) -> String {
         }
         let _ = writeln!(
             s,
-            "\n### {} (`{}`: {} trial(s) × {}-fold, {} epoch(s), α = {}, β = {})\n",
-            r.title, r.id, r.trials, report.protocol.folds, r.epochs, r.alpha, r.beta
+            "\n### {} (`{}`: {} trial(s) × {}-fold, {} epoch(s), α = {}, β = {}, {} GLVQ step)\n",
+            r.title,
+            r.id,
+            r.trials,
+            report.protocol.folds,
+            r.epochs,
+            r.alpha,
+            r.beta,
+            report.protocol.glvq_gradient.name()
         );
         let _ = writeln!(s, "| dataset | {} |", learners.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(learners.len()));
@@ -381,6 +395,7 @@ pub fn table_7_2(opts: &Options, progress: &ProgressBar) -> Result<Report> {
     };
     let protocol = Protocol {
         seed: opts.seed,
+        glvq_gradient: opts.glvq_gradient,
         ..Protocol::default()
     };
     for d in &data {
@@ -516,6 +531,7 @@ pub fn table_7_3(opts: &Options, grid: &SvmGrid, progress: &ProgressBar) -> Resu
     let regime = override_regime(Regime::by_id("means-300")?, opts);
     let protocol = Protocol {
         seed: opts.seed,
+        glvq_gradient: opts.glvq_gradient,
         ..Protocol::default()
     };
     for d in &data {
@@ -563,6 +579,7 @@ pub fn cross_validate(data: &Dataset, folds: usize, opts: &Options, progress: &P
     let regimes = regimes(opts)?;
     let protocol = Protocol {
         seed: opts.seed,
+        glvq_gradient: opts.glvq_gradient,
         folds,
         ..Protocol::default()
     };
@@ -618,6 +635,7 @@ mod tests {
             datasets: vec!["soybean".into()],
             regimes: vec!["random-1".into(), "means-1".into()],
             learners: vec![],
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
             command: "test".into(),
         };
         let rep = table_7_2(&opts, &ProgressBar::hidden()).unwrap();

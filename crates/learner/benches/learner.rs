@@ -98,5 +98,56 @@ fn predict(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, steps, single_view_som, meta, predict);
+/// A rule that keeps the `Σλ = 1` metric without changing it, so that the
+/// benchmark measures the GLVQ prototype step alone.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct KeepMetric;
+
+impl afford_learner::relevance::RelevanceRule for KeepMetric {
+    fn name(&self, base: &str) -> String {
+        base.into()
+    }
+    fn update(&mut self, _: &afford_learner::relevance::RelevanceContext<'_>, _: &mut [f64]) -> bool {
+        false
+    }
+}
+
+/// One supervised GLVQ update, 10 prototypes × 30 features (WBC's size):
+/// Euclidean metric, and `Σλ = 1` with each `GlvqGradient`.
+fn supervised_glvq(c: &mut Criterion) {
+    use afford_learner::lvq::{balanced_labels, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
+    let xs = samples(300, 30, 5);
+    let lattice = Lattice::new(1, 10, LatticeShape::Rectangular).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let cb = Codebook::random_uniform(lattice, 30, 0.0, 1.0, &mut rng).unwrap();
+    let labels = balanced_labels(10, 3);
+    let params = |gradient| LvqParams {
+        rule: LvqRule::Glvq {
+            steepness: 1.0,
+            gradient,
+        },
+        alpha: Schedule::Constant(0.01),
+    };
+    let mut run = |name: &str, lvq: &mut dyn FnMut(&[f64], usize)| {
+        let mut i = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                i = (i + 1) % xs.len();
+                lvq(black_box(&xs[i]), i % 3);
+            })
+        });
+    };
+    let mut plain = SupervisedLvq::new(cb.clone(), labels.clone(), params(GlvqGradient::RelevanceWeighted)).unwrap();
+    run("supervised_glvq_step/euclidean/10x30", &mut |x, y| {
+        plain.partial_fit(x, y).unwrap()
+    });
+    for g in [GlvqGradient::AsPrinted, GlvqGradient::RelevanceWeighted] {
+        let mut l = SupervisedLvq::with_relevance(cb.clone(), labels.clone(), params(g), KeepMetric).unwrap();
+        run(&format!("supervised_glvq_step/{}/10x30", g.name()), &mut |x, y| {
+            l.partial_fit(x, y).unwrap()
+        });
+    }
+}
+
+criterion_group!(benches, steps, single_view_som, meta, predict, supervised_glvq);
 criterion_main!(benches);

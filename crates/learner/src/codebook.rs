@@ -286,6 +286,32 @@ impl Codebook {
             *w += if step.is_nan() { 0.0 } else { step };
         }
     }
+
+    /// `w^j ← w^j + rate · Λ (x − w^j)` with `Λ = diag(λ)`: a prototype step
+    /// scaled in every dimension by that dimension's relevance, as in the
+    /// gradient of the relevance-weighted GLVQ cost (GRLVQ, Hammer &
+    /// Villmann 2002 — the thesis's [69]). For the Euclidean metric
+    /// (`λ = 1`) it is [`Self::move_towards`]. Missing features (NaN) of `x`
+    /// leave their components untouched.
+    ///
+    /// ```
+    /// use afford_learner::codebook::Codebook;
+    /// use afford_learner::lattice::{Lattice, LatticeShape};
+    /// let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+    /// let mut cb = Codebook::from_prototypes(lattice, 2, vec![0.0, 0.0, 1.0, 1.0]).unwrap();
+    /// cb.set_relevances(&[0.75, 0.25]).unwrap();
+    /// cb.move_towards_weighted(0, &[1.0, 1.0], 0.5);
+    /// assert_eq!(cb.prototype(0), &[0.375, 0.125]);
+    /// assert_eq!(cb.prototype(1), &[1.0, 1.0]);
+    /// ```
+    pub fn move_towards_weighted(&mut self, j: usize, x: &[f64], rate: f64) {
+        let d = self.dim;
+        let w = &mut self.weights[j * d..(j + 1) * d];
+        for ((w, &v), &l) in w.iter_mut().zip(x).zip(&self.relevances) {
+            let step = rate * l * (v - *w);
+            *w += if step.is_nan() { 0.0 } else { step };
+        }
+    }
 }
 
 /// Eq. 4.3 between two vectors, skipping NaN entries of `x`.

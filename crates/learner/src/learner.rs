@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::codebook::Codebook;
 use crate::error::{LearnerError, Result};
 use crate::hebbian::{HebbianMap, HebbianRule};
-use crate::lvq::sigmoid_derivative;
+use crate::lvq::{sigmoid_derivative, GlvqGradient};
 use crate::meta::MetaClusterParams;
 use crate::relevance::{apply_update, Judge, LvqEvent, NoRelevance, RelevanceContext, RelevanceRule};
 use crate::schedule::Schedule;
@@ -175,6 +175,11 @@ pub struct LearnerParams {
     pub hebbian: HebbianRule,
     /// Steepness `ξ` of the GLVQ sigmoid (the `t` of Eqs. 4.43 and A.1).
     pub glvq_steepness: f64,
+    /// How the self-supervised GLVQ steps (Eqs. 4.51–4.52) use the input
+    /// metric's relevances when a relevance rule adapts them
+    /// ([`GlvqGradient`]; the same update under the Euclidean metric).
+    #[serde(default = "GlvqGradient::before_choice")]
+    pub glvq_gradient: GlvqGradient,
     /// Meta-clustering of the output codebook at classification time.
     pub meta: MetaClusterParams,
     /// Output-view relevance fed back into training (`None`: the thesis's
@@ -257,6 +262,7 @@ impl LearnerParams {
             },
             hebbian: HebbianRule::default(),
             glvq_steepness: 1.0,
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
             meta: MetaClusterParams::default(),
             output_relevance: None,
             seed: 0,
@@ -676,9 +682,17 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         };
         self.adapt_relevance(s, event, th);
         let (fj, fk) = ss_glvq_factors::rates(dj, dk, phi_j, phi_k);
+        let (to_j, to_k) = (alpha * dfdg * fj, -alpha * dfdg * fk);
         let cb = self.input.codebook_mut();
-        cb.move_towards(j, &s.input.scaled, alpha * dfdg * fj);
-        cb.move_towards(k, &s.input.scaled, -alpha * dfdg * fk);
+        // Under the Euclidean metric (no adapting rule, λ = 1) the weighted
+        // step is the plain one.
+        if self.params.glvq_gradient == GlvqGradient::RelevanceWeighted && self.relevance.adapts() {
+            cb.move_towards_weighted(j, &s.input.scaled, to_j);
+            cb.move_towards_weighted(k, &s.input.scaled, to_k);
+        } else {
+            cb.move_towards(j, &s.input.scaled, to_j);
+            cb.move_towards(k, &s.input.scaled, to_k);
+        }
     }
 
     fn adapt_relevance(&mut self, s: &mut Scratch, event: LvqEvent, th: Thresholds) {

@@ -27,6 +27,71 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
     (d_j - d_k) / (d_j + d_k)
 }
 
+/// How the GLVQ prototype steps treat the relevance weights `λ` of an
+/// adaptive metric (GRLVQ, FC1GLVQ, FC2GLVQ and their self-supervised
+/// counterparts). With the Euclidean metric (`λ = 1`, plain GLVQ) both
+/// are the same update.
+///
+/// The thesis prints Eqs. 4.44–4.45 (and 4.51–4.52) for the Euclidean
+/// metric, and says GRLVQ's weight update (Eqs. 5.2–5.3, from Hammer &
+/// Villmann 2002, its [69]) makes the metric "also follow a stochastic
+/// gradient descent on the error function defined by GLVQ". Under a
+/// metric with `Σλ = 1` (Sec. 5.1.1) that error function's gradient with
+/// respect to a prototype is `Λ (x − w)`, `Λ = diag(λ)`, not `(x − w)`,
+/// and [69]'s prototype update carries the `Λ`. Sec. 5.3.1 describes the
+/// same ("the prototype updates … can potentially alter prototype weights
+/// to varying degrees in each dimension"). [`Self::RelevanceWeighted`] is
+/// that update and this project's default. [`Self::AsPrinted`] keeps the
+/// printed `(x − w)`: since the distances under `Σλ = 1` are about `1/n`
+/// of the Euclidean ones and the step scales as `1/d`, it moves prototypes
+/// about `n` times further than plain GLVQ does (measured in
+/// `docs/results/table-7.2.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GlvqGradient {
+    /// Eqs. 4.44–4.45 with the `(x − w)` printed there:
+    /// `w^j += α f' d_k/(d_j + d_k)² (x − w^j)`.
+    AsPrinted,
+    /// The gradient of the relevance-weighted GLVQ cost ([69]):
+    /// `w^j += α f' d_k/(d_j + d_k)² Λ (x − w^j)`.
+    RelevanceWeighted,
+}
+
+impl GlvqGradient {
+    /// The name used on the command line and in results: `as-printed` or
+    /// `relevance-weighted`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GlvqGradient::AsPrinted => "as-printed",
+            GlvqGradient::RelevanceWeighted => "relevance-weighted",
+        }
+    }
+
+    /// Parses [`Self::name`].
+    ///
+    /// ```
+    /// use afford_learner::lvq::GlvqGradient;
+    /// assert_eq!(GlvqGradient::parse("relevance-weighted").unwrap(), GlvqGradient::RelevanceWeighted);
+    /// assert!(GlvqGradient::parse("weighted").unwrap_err().to_string().contains("glvq_gradient"));
+    /// ```
+    pub fn parse(s: &str) -> Result<GlvqGradient> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "as-printed" => Ok(GlvqGradient::AsPrinted),
+            "relevance-weighted" => Ok(GlvqGradient::RelevanceWeighted),
+            _ => Err(LearnerError::invalid(
+                "glvq_gradient",
+                s,
+                "`as-printed` or `relevance-weighted`",
+            )),
+        }
+    }
+
+    /// What a file written before this choice existed was trained with.
+    pub fn before_choice() -> GlvqGradient {
+        GlvqGradient::AsPrinted
+    }
+}
+
 /// Which LVQ update a learner applies.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum LvqRule {
@@ -36,7 +101,19 @@ pub enum LvqRule {
     Glvq {
         /// `ξ`, the `t` of Eq. 4.43.
         steepness: f64,
+        /// How the prototype steps use the metric's relevances.
+        #[serde(default = "GlvqGradient::before_choice")]
+        gradient: GlvqGradient,
     },
+}
+
+impl LvqRule {
+    /// GLVQ with steepness 1 (the thesis's) and the relevance-weighted
+    /// prototype step ([`GlvqGradient`]).
+    pub const GLVQ: LvqRule = LvqRule::Glvq {
+        steepness: 1.0,
+        gradient: GlvqGradient::RelevanceWeighted,
+    };
 }
 
 impl LvqRule {
@@ -62,7 +139,7 @@ impl LvqParams {
     /// Validates the parameters, naming the offending field.
     pub fn check(&self) -> Result<()> {
         self.alpha.check("alpha", 0.0, 1.0)?;
-        if let LvqRule::Glvq { steepness } = self.rule {
+        if let LvqRule::Glvq { steepness, .. } = self.rule {
             if !(steepness.is_finite() && steepness > 0.0) {
                 return Err(LearnerError::invalid("steepness", steepness, "a finite number > 0"));
             }
@@ -207,7 +284,7 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                     correct: self.labels[winner] == y,
                 }
             }
-            LvqRule::Glvq { steepness } => {
+            LvqRule::Glvq { steepness, .. } => {
                 let j = argmin(&dists, |i| self.labels[i] == y);
                 let k = argmin(&dists, |i| self.labels[i] != y);
                 match (j, k) {
@@ -271,8 +348,23 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                 let denom = (dj + dk) * (dj + dk);
                 if denom > 0.0 {
                     // Eq. 4.44; Eq. 4.45 with the sign Appendix A derives (w^k repelled).
-                    self.codebook.move_towards(correct, x, alpha * dfdg * dk / denom);
-                    self.codebook.move_towards(incorrect, x, -alpha * dfdg * dj / denom);
+                    let (to_j, to_k) = (alpha * dfdg * dk / denom, -alpha * dfdg * dj / denom);
+                    // Under the Euclidean metric (no adapting rule, λ = 1)
+                    // the weighted step is the plain one.
+                    let weighted = matches!(
+                        self.params.rule,
+                        LvqRule::Glvq {
+                            gradient: GlvqGradient::RelevanceWeighted,
+                            ..
+                        }
+                    ) && self.relevance.adapts();
+                    if weighted {
+                        self.codebook.move_towards_weighted(correct, x, to_j);
+                        self.codebook.move_towards_weighted(incorrect, x, to_k);
+                    } else {
+                        self.codebook.move_towards(correct, x, to_j);
+                        self.codebook.move_towards(incorrect, x, to_k);
+                    }
                 }
             }
         }
@@ -438,7 +530,7 @@ mod tests {
     #[test]
     fn glvq_by_hand() {
         let p = LvqParams {
-            rule: LvqRule::Glvq { steepness: 1.0 },
+            rule: LvqRule::GLVQ,
             alpha: Schedule::Constant(1.0),
         };
         let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();
@@ -453,6 +545,79 @@ mod tests {
         assert!((lvq.codebook().prototype(0)[0] - wj).abs() < 1e-15);
         assert!((lvq.codebook().prototype(1)[0] - wk).abs() < 1e-15);
         assert!(lvq.codebook().prototype(1)[0] > 1.0, "w^k is repelled");
+    }
+
+    /// A rule that switches the metric to `Σλ = 1` and then never changes it.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct Frozen;
+
+    impl RelevanceRule for Frozen {
+        fn name(&self, base: &str) -> String {
+            format!("Frozen{base}")
+        }
+        fn update(&mut self, _ctx: &RelevanceContext<'_>, _lambda: &mut [f64]) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn relevance_weighted_glvq_starts_as_plain_glvq_and_as_printed_moves_n_times_further() {
+        let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+        let w = vec![0.1, 0.5, 0.9, 0.8, 0.2, 0.4];
+        let cb = Codebook::from_prototypes(lattice, 3, w.clone()).unwrap();
+        let x = [0.3, 0.3, 0.6];
+        let params = |gradient| LvqParams {
+            rule: LvqRule::Glvq {
+                steepness: 1.0,
+                gradient,
+            },
+            alpha: Schedule::Constant(0.3),
+        };
+        let step = |lvq_cb: &Codebook| -> Vec<f64> { lvq_cb.prototypes().iter().zip(&w).map(|(a, b)| a - b).collect() };
+        let mut plain = SupervisedLvq::new(cb.clone(), vec![0, 1], params(GlvqGradient::AsPrinted)).unwrap();
+        plain.partial_fit(&x, 0).unwrap();
+        let mut weighted =
+            SupervisedLvq::with_relevance(cb.clone(), vec![0, 1], params(GlvqGradient::RelevanceWeighted), Frozen)
+                .unwrap();
+        weighted.partial_fit(&x, 0).unwrap();
+        let mut printed =
+            SupervisedLvq::with_relevance(cb, vec![0, 1], params(GlvqGradient::AsPrinted), Frozen).unwrap();
+        printed.partial_fit(&x, 0).unwrap();
+        assert_eq!(weighted.codebook().relevances(), &[1.0 / 3.0; 3]);
+        let (sp, sw, sa) = (
+            step(plain.codebook()),
+            step(weighted.codebook()),
+            step(printed.codebook()),
+        );
+        assert!(
+            sp.iter().all(|v| v.abs() > 1e-3),
+            "plain GLVQ moved every component: {sp:?}"
+        );
+        for l in 0..6 {
+            assert!((sw[l] - sp[l]).abs() < 1e-12, "component {l}: {} vs {}", sw[l], sp[l]);
+            assert!(
+                (sa[l] - 3.0 * sp[l]).abs() < 1e-12,
+                "component {l}: {} vs 3 × {}",
+                sa[l],
+                sp[l]
+            );
+        }
+    }
+
+    #[test]
+    fn glvq_gradient_names_round_trip_and_old_files_read_as_printed() {
+        for g in [GlvqGradient::AsPrinted, GlvqGradient::RelevanceWeighted] {
+            assert_eq!(GlvqGradient::parse(g.name()).unwrap(), g);
+            assert_eq!(serde_json::to_string(&g).unwrap(), format!("\"{}\"", g.name()));
+        }
+        let old: LvqRule = serde_json::from_str(r#"{"Glvq":{"steepness":1.0}}"#).unwrap();
+        assert_eq!(
+            old,
+            LvqRule::Glvq {
+                steepness: 1.0,
+                gradient: GlvqGradient::AsPrinted
+            }
+        );
     }
 
     #[test]

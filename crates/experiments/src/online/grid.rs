@@ -11,7 +11,7 @@
 use afford_learner::codebook::{weighted_sq_distance, Codebook};
 use afford_learner::lattice::{Lattice, LatticeShape};
 use afford_learner::learner::{LearnerKind as SsKind, LearnerParams, PhaseSwitch, SelfSupervisedLearner};
-use afford_learner::lvq::{balanced_labels, LvqParams, LvqRule, SupervisedLvq};
+use afford_learner::lvq::{balanced_labels, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
 use afford_learner::scaling::MinMaxScaler;
 use afford_learner::schedule::Schedule;
 use afford_learner::view::Scaling;
@@ -328,6 +328,7 @@ pub(crate) struct BuildSpec<'a> {
     pub train_inputs: &'a [Vec<f64>],
     pub train_outputs: &'a [Vec<f64>],
     pub output_relevance_every: Option<u64>,
+    pub glvq_gradient: GlvqGradient,
 }
 
 /// A trained model of the grid.
@@ -378,6 +379,7 @@ impl GridLearner {
                 p.input.scaling = Scaling::MinMax(input_scaler);
                 p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(spec.train_outputs)?);
                 p.seed = spec.seed;
+                p.glvq_gradient = spec.glvq_gradient;
                 let m = p.input.rows * p.input.cols;
                 let rule = match relevance {
                     SsRelevance::None => AnyRule::None,
@@ -397,7 +399,10 @@ impl GridLearner {
                     alpha,
                 };
                 let glvq = LvqParams {
-                    rule: LvqRule::Glvq { steepness: 1.0 },
+                    rule: LvqRule::Glvq {
+                        steepness: 1.0,
+                        gradient: spec.glvq_gradient,
+                    },
                     alpha,
                 };
                 let beta = spec.rates.beta;

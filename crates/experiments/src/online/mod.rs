@@ -47,6 +47,7 @@ pub use run::{append_line, end_table, run_and_write, Preset, Written};
 
 use std::sync::Mutex;
 
+use afford_learner::lvq::GlvqGradient;
 use indicatif::ProgressBar;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -76,6 +77,11 @@ pub struct OnlineProtocol {
     /// training (`LearnerParams::with_output_relevance`); `None` keeps the
     /// thesis's fixed output metric.
     pub output_relevance_every: Option<u64>,
+    /// The prototype step of the GLVQ learners under an adapting metric
+    /// (supervised GRLVQ, FC1GLVQ, FC2GLVQ; self-supervised GLVQ with GRLVQ
+    /// or FC2).
+    #[serde(default = "GlvqGradient::before_choice")]
+    pub glvq_gradient: GlvqGradient,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -231,6 +237,7 @@ fn run_one(
         train_inputs: &train_inputs,
         train_outputs: &train_outputs,
         output_relevance_every: protocol.output_relevance_every,
+        glvq_gradient: protocol.glvq_gradient,
     })?;
     let test = TestSet {
         train_outputs: &train_outputs,
@@ -281,7 +288,8 @@ fn run_one(
 /// use afford_experiments::online::{evaluate_online, DualView, GridLearner, OnlineProtocol, Rates, Variant};
 /// let data = DualView::three_class(0);
 /// let protocol = OnlineProtocol { folds: 3, trials: 1, epochs: 2, every: 22, rates: Rates::three_class(0.5),
-///                                 output_relevance_every: Some(66), seed: 1 };
+///                                 output_relevance_every: Some(66),
+///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::RelevanceWeighted, seed: 1 };
 /// let learners = [GridLearner::parse("SSSOM").unwrap(), GridLearner::parse("LVQ1").unwrap()];
 /// let r = evaluate_online(&data, &learners, &protocol, &indicatif::ProgressBar::hidden(), &|_| {}).unwrap();
 /// let c = r.curve(learners[0], Variant::ALL[0]).unwrap();
@@ -449,6 +457,7 @@ mod tests {
             every: 20,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
             seed: 4,
         }
     }

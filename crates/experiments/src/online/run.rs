@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use afford_learner::lvq::GlvqGradient;
 use indicatif::ProgressBar;
 
 use super::figures::write_figures;
@@ -54,6 +55,7 @@ impl Preset {
                 every,
                 rates: Rates::three_class(switch),
                 output_relevance_every: Some(per_epoch),
+                glvq_gradient: GlvqGradient::RelevanceWeighted,
                 seed,
             },
             learners: GridLearner::SELF_SUPERVISED
@@ -85,6 +87,7 @@ impl Preset {
                 every: (planned / 50).max(1),
                 rates: Rates::five_class(0.2, 0.2),
                 output_relevance_every: Some((planned / 10).max(1)),
+                glvq_gradient: GlvqGradient::RelevanceWeighted,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -108,6 +111,7 @@ impl Preset {
                 every: (planned / 40).max(1),
                 rates: Rates::five_class(0.1, 0.1),
                 output_relevance_every: Some((planned / 10).max(1)),
+                glvq_gradient: GlvqGradient::RelevanceWeighted,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -242,6 +246,7 @@ mod tests {
             every: 22,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
             seed: 2,
         };
         let learners = GridLearner::parse_list("SOM<=>SOM,SSSOM,LVQ1").unwrap();
