@@ -44,17 +44,17 @@ fn shortened_table_7_2_writes_csv_json_and_figure() {
     let again = run(&["--out", "b", "--threads", "1"]);
     assert!(again.status.success(), "{}", text(&again.stderr));
     assert_eq!(csv, std::fs::read_to_string(dir.join("b/results.csv")).unwrap());
-    assert_eq!(json["protocol"]["glvq_gradient"], "relevance-weighted");
+    assert_eq!(json["protocol"]["glvq_gradient"], "as-printed");
 
-    // the printed GLVQ step changes only the GLVQ learners with an adapting metric
-    let printed = run(&["--out", "p", "--glvq-gradient", "as-printed"]);
-    assert!(printed.status.success(), "{}", text(&printed.stderr));
-    let p_csv = std::fs::read_to_string(dir.join("p/results.csv")).unwrap();
-    let p_json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("p/results.json")).unwrap()).unwrap();
-    assert_eq!(p_json["protocol"]["glvq_gradient"], "as-printed");
+    // the weighted GLVQ step changes only the GLVQ learners with an adapting metric
+    let weighted = run(&["--out", "w", "--glvq-gradient", "relevance-weighted"]);
+    assert!(weighted.status.success(), "{}", text(&weighted.stderr));
+    let w_csv = std::fs::read_to_string(dir.join("w/results.csv")).unwrap();
+    let w_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("w/results.json")).unwrap()).unwrap();
+    assert_eq!(w_json["protocol"]["glvq_gradient"], "relevance-weighted");
     let mut differ = 0;
-    for (a, b) in csv.lines().zip(p_csv.lines()).skip(1) {
+    for (a, b) in csv.lines().zip(w_csv.lines()).skip(1) {
         let learner = a.split(',').nth(2).unwrap();
         if ["GRLVQ", "FC1GLVQ", "FC2GLVQ"].contains(&learner) {
             differ += usize::from(a != b);

@@ -93,7 +93,7 @@ fn accuracy(predict: impl Fn(&[f64]) -> usize) -> f64 {
 #[test]
 fn every_rule_finds_the_two_informative_features_in_supervised_lvq() {
     let lvq1 = LvqRule::Lvq1;
-    let glvq = LvqRule::GLVQ;
+    let glvq = LvqRule::glvq();
     let labels = balanced_labels(10, 2);
     let cases: Vec<(LvqRule, AnyRule, &str, f64)> = vec![
         (lvq1, Rlvq { beta: 0.01 }.into(), "RLVQ1", 0.5),
@@ -239,7 +239,7 @@ fn trained_rules_survive_a_json_round_trip() {
         AnyRule::Fc2(Fc2::supervised(labels.clone())),
     ] {
         let base = if matches!(rule, AnyRule::Grlvq(_)) {
-            LvqRule::GLVQ
+            LvqRule::glvq()
         } else {
             LvqRule::Lvq1
         };

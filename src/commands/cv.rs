@@ -44,7 +44,7 @@ pub struct CvArgs {
     pub out: PathBuf,
     /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed` or
     /// `relevance-weighted` (see `afford reproduce --help`).
-    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
     /// Worker threads [default: one per core].
     #[arg(long)]

@@ -59,8 +59,8 @@ pub struct EvaluateArgs {
     pub fixed_output_metric: bool,
     /// The prototype step of the GLVQ learners under an adapting metric
     /// (GRLVQ, FC1GLVQ, FC2GLVQ, and SSGLVQ with GRLVQ or FC2):
-    /// `relevance-weighted` or `as-printed` (see `afford reproduce --help`).
-    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    /// `as-printed` or `relevance-weighted` (see `afford reproduce --help`).
+    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
     /// Output folder.
     #[arg(long, default_value = "out/evaluate")]
@@ -231,8 +231,9 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     write(
         "summary.md",
         &format!(
-            "Command: `{}`\n\n# Findings\n\n{md}\n# End of training\n\n{text}",
-            command_line()
+            "Command: `{}`\n\nGLVQ prototype step under an adapting metric: {}\n\n# Findings\n\n{md}\n# End of training\n\n{text}",
+            command_line(),
+            a.glvq_gradient.name()
         ),
     )?;
     emit(&format!(

@@ -68,7 +68,7 @@ pub struct ReproduceArgs {
     /// (Λ(x − w), as in Hammer & Villmann's GRLVQ, the thesis's [69]).
     /// Plain GLVQ is the same under both. For synthetic, also SSGLVQ with
     /// GRLVQ or FC2.
-    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
+    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
     /// Worker threads [default: one per core].
     #[arg(long)]

@@ -17,7 +17,7 @@ fn bench(c: &mut Criterion) {
         every: 3,
         rates: Rates::three_class(0.5),
         output_relevance_every: Some(89),
-        glvq_gradient: afford_learner::lvq::GlvqGradient::RelevanceWeighted,
+        glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
         seed: 1,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();

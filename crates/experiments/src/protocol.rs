@@ -356,8 +356,8 @@ pub struct Protocol {
     /// Master seed; every trial and fold derives its own.
     pub seed: u64,
     /// The prototype step of the GLVQ learners with an adaptive metric
-    /// (GRLVQ, FC1GLVQ, FC2GLVQ); relevance-weighted by default.
-    #[serde(default = "GlvqGradient::before_choice")]
+    /// (GRLVQ, FC1GLVQ, FC2GLVQ); Eqs. 4.44–4.45 as printed by default.
+    #[serde(default)]
     pub glvq_gradient: GlvqGradient,
 }
 
@@ -367,7 +367,7 @@ impl Default for Protocol {
             folds: 10,
             prototypes: 10,
             seed: 1,
-            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            glvq_gradient: GlvqGradient::AsPrinted,
         }
     }
 }

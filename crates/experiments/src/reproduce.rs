@@ -635,7 +635,7 @@ mod tests {
             datasets: vec!["soybean".into()],
             regimes: vec!["random-1".into(), "means-1".into()],
             learners: vec![],
-            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            glvq_gradient: GlvqGradient::AsPrinted,
             command: "test".into(),
         };
         let rep = table_7_2(&opts, &ProgressBar::hidden()).unwrap();

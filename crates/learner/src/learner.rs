@@ -177,8 +177,9 @@ pub struct LearnerParams {
     pub glvq_steepness: f64,
     /// How the self-supervised GLVQ steps (Eqs. 4.51–4.52) use the input
     /// metric's relevances when a relevance rule adapts them
-    /// ([`GlvqGradient`]; the same update under the Euclidean metric).
-    #[serde(default = "GlvqGradient::before_choice")]
+    /// ([`GlvqGradient`]; as printed by default, and the same update under
+    /// the Euclidean metric).
+    #[serde(default)]
     pub glvq_gradient: GlvqGradient,
     /// Meta-clustering of the output codebook at classification time.
     pub meta: MetaClusterParams,
@@ -262,7 +263,7 @@ impl LearnerParams {
             },
             hebbian: HebbianRule::default(),
             glvq_steepness: 1.0,
-            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            glvq_gradient: GlvqGradient::AsPrinted,
             meta: MetaClusterParams::default(),
             output_relevance: None,
             seed: 0,
@@ -574,7 +575,9 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
                                 winner: in_bmu,
                                 correct,
                             };
-                            self.adapt_relevance(&mut s, event, th);
+                            if self.adapt_relevance(&mut s, event, th) {
+                                self.input.codebook_mut().set_relevances_unchecked(&s.lambda);
+                            }
                             self.input.codebook_mut().move_towards(
                                 in_bmu,
                                 &s.input.scaled,
@@ -680,7 +683,10 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             d_incorrect: dk,
             dfdg,
         };
-        self.adapt_relevance(s, event, th);
+        // The new λ (if any) waits in `s.lambda` until both prototypes have
+        // moved: the weighted step uses the λ the distances were taken with,
+        // as the supervised learner does.
+        let new_lambda = self.adapt_relevance(s, event, th);
         let (fj, fk) = ss_glvq_factors::rates(dj, dk, phi_j, phi_k);
         let (to_j, to_k) = (alpha * dfdg * fj, -alpha * dfdg * fk);
         let cb = self.input.codebook_mut();
@@ -693,9 +699,14 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             cb.move_towards(j, &s.input.scaled, to_j);
             cb.move_towards(k, &s.input.scaled, to_k);
         }
+        if new_lambda {
+            cb.set_relevances_unchecked(&s.lambda);
+        }
     }
 
-    fn adapt_relevance(&mut self, s: &mut Scratch, event: LvqEvent, th: Thresholds) {
+    /// Runs the relevance rule on this step's event; returns whether new
+    /// weights are waiting in `s.lambda` (the caller installs them).
+    fn adapt_relevance(&mut self, s: &mut Scratch, event: LvqEvent, th: Thresholds) -> bool {
         let judge = PhiJudge {
             hebbian: &self.hebbian,
             sqrt_q: &s.sqrt_q,
@@ -711,9 +722,7 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             event,
             judge: &judge,
         };
-        if apply_update(&mut self.relevance, &ctx, &mut s.lambda) {
-            self.input.codebook_mut().set_relevances_unchecked(&s.lambda);
-        }
+        apply_update(&mut self.relevance, &ctx, &mut s.lambda)
     }
 
     /// Checks that a deserialised learner is consistent with its parameters.

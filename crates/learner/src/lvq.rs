@@ -27,30 +27,28 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
     (d_j - d_k) / (d_j + d_k)
 }
 
-/// How the GLVQ prototype steps treat the relevance weights `λ` of an
-/// adaptive metric (GRLVQ, FC1GLVQ, FC2GLVQ and their self-supervised
-/// counterparts). With the Euclidean metric (`λ = 1`, plain GLVQ) both
-/// are the same update.
+/// How the GLVQ prototype steps use the relevance weights `λ` of an
+/// adapting metric (GRLVQ, FC1GLVQ, FC2GLVQ, and the self-supervised GLVQ
+/// with GRLVQ or FC2). Under the Euclidean metric (`λ = 1`, plain GLVQ)
+/// both are the same update.
 ///
-/// The thesis prints Eqs. 4.44–4.45 (and 4.51–4.52) for the Euclidean
-/// metric, and says GRLVQ's weight update (Eqs. 5.2–5.3, from Hammer &
-/// Villmann 2002, its [69]) makes the metric "also follow a stochastic
-/// gradient descent on the error function defined by GLVQ". Under a
-/// metric with `Σλ = 1` (Sec. 5.1.1) that error function's gradient with
-/// respect to a prototype is `Λ (x − w)`, `Λ = diag(λ)`, not `(x − w)`,
-/// and [69]'s prototype update carries the `Λ`. Sec. 5.3.1 describes the
-/// same ("the prototype updates … can potentially alter prototype weights
-/// to varying degrees in each dimension"). [`Self::RelevanceWeighted`] is
-/// that update and this project's default. [`Self::AsPrinted`] keeps the
-/// printed `(x − w)`: since the distances under `Σλ = 1` are about `1/n`
-/// of the Euclidean ones and the step scales as `1/d`, it moves prototypes
-/// about `n` times further than plain GLVQ does (measured in
-/// `docs/results/table-7.2.md`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The thesis prints Eqs. 4.44–4.45 (and 4.51–4.52) with `(x − w)` and
+/// `d_j`, `d_k` from the weighted metric of Eq. 4.3, and says that in GRLVQ
+/// "the prototype updates in Equation (4.44) and Equation (4.45) are thus
+/// accompanied by" the weight update of Eqs. 5.2–5.3 (Sec. 5.1.2):
+/// [`Self::AsPrinted`], the default. The GRLVQ paper it takes Eqs. 5.2–5.3
+/// from (Hammer & Villmann 2002, its [69]) derives both updates from one
+/// relevance-weighted cost, whose gradient with respect to a prototype is
+/// `Λ (x − w)`, `Λ = diag(λ)`: [`Self::RelevanceWeighted`]. With `Σλ = 1`
+/// (Sec. 5.1.1) the distances are about `1/n` of the Euclidean ones and the
+/// printed step, which scales as `1/d`, moves prototypes about `n` times
+/// further than plain GLVQ does; the weighted step at `λ_l = 1/n` is exactly
+/// plain GLVQ's. Table 7.2 under both is in `docs/results/table-7.2.md`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GlvqGradient {
-    /// Eqs. 4.44–4.45 with the `(x − w)` printed there:
-    /// `w^j += α f' d_k/(d_j + d_k)² (x − w^j)`.
+    /// Eqs. 4.44–4.45 as printed: `w^j += α f' d_k/(d_j + d_k)² (x − w^j)`.
+    #[default]
     AsPrinted,
     /// The gradient of the relevance-weighted GLVQ cost ([69]):
     /// `w^j += α f' d_k/(d_j + d_k)² Λ (x − w^j)`.
@@ -85,11 +83,6 @@ impl GlvqGradient {
             )),
         }
     }
-
-    /// What a file written before this choice existed was trained with.
-    pub fn before_choice() -> GlvqGradient {
-        GlvqGradient::AsPrinted
-    }
 }
 
 /// Which LVQ update a learner applies.
@@ -102,18 +95,19 @@ pub enum LvqRule {
         /// `ξ`, the `t` of Eq. 4.43.
         steepness: f64,
         /// How the prototype steps use the metric's relevances.
-        #[serde(default = "GlvqGradient::before_choice")]
+        #[serde(default)]
         gradient: GlvqGradient,
     },
 }
 
 impl LvqRule {
-    /// GLVQ with steepness 1 (the thesis's) and the relevance-weighted
-    /// prototype step ([`GlvqGradient`]).
-    pub const GLVQ: LvqRule = LvqRule::Glvq {
-        steepness: 1.0,
-        gradient: GlvqGradient::RelevanceWeighted,
-    };
+    /// GLVQ as the thesis runs it: steepness 1, Eqs. 4.44–4.45 as printed.
+    pub const fn glvq() -> LvqRule {
+        LvqRule::Glvq {
+            steepness: 1.0,
+            gradient: GlvqGradient::AsPrinted,
+        }
+    }
 }
 
 impl LvqRule {
@@ -530,7 +524,7 @@ mod tests {
     #[test]
     fn glvq_by_hand() {
         let p = LvqParams {
-            rule: LvqRule::GLVQ,
+            rule: LvqRule::glvq(),
             alpha: Schedule::Constant(1.0),
         };
         let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();

@@ -80,7 +80,7 @@ pub struct OnlineProtocol {
     /// The prototype step of the GLVQ learners under an adapting metric
     /// (supervised GRLVQ, FC1GLVQ, FC2GLVQ; self-supervised GLVQ with GRLVQ
     /// or FC2).
-    #[serde(default = "GlvqGradient::before_choice")]
+    #[serde(default)]
     pub glvq_gradient: GlvqGradient,
     /// Seed of every random draw.
     pub seed: u64,
@@ -289,7 +289,7 @@ fn run_one(
 /// let data = DualView::three_class(0);
 /// let protocol = OnlineProtocol { folds: 3, trials: 1, epochs: 2, every: 22, rates: Rates::three_class(0.5),
 ///                                 output_relevance_every: Some(66),
-///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::RelevanceWeighted, seed: 1 };
+///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted, seed: 1 };
 /// let learners = [GridLearner::parse("SSSOM").unwrap(), GridLearner::parse("LVQ1").unwrap()];
 /// let r = evaluate_online(&data, &learners, &protocol, &indicatif::ProgressBar::hidden(), &|_| {}).unwrap();
 /// let c = r.curve(learners[0], Variant::ALL[0]).unwrap();
@@ -457,7 +457,7 @@ mod tests {
             every: 20,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
-            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            glvq_gradient: GlvqGradient::AsPrinted,
             seed: 4,
         }
     }

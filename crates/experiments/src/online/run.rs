@@ -55,7 +55,7 @@ impl Preset {
                 every,
                 rates: Rates::three_class(switch),
                 output_relevance_every: Some(per_epoch),
-                glvq_gradient: GlvqGradient::RelevanceWeighted,
+                glvq_gradient: GlvqGradient::AsPrinted,
                 seed,
             },
             learners: GridLearner::SELF_SUPERVISED
@@ -87,7 +87,7 @@ impl Preset {
                 every: (planned / 50).max(1),
                 rates: Rates::five_class(0.2, 0.2),
                 output_relevance_every: Some((planned / 10).max(1)),
-                glvq_gradient: GlvqGradient::RelevanceWeighted,
+                glvq_gradient: GlvqGradient::AsPrinted,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -111,7 +111,7 @@ impl Preset {
                 every: (planned / 40).max(1),
                 rates: Rates::five_class(0.1, 0.1),
                 output_relevance_every: Some((planned / 10).max(1)),
-                glvq_gradient: GlvqGradient::RelevanceWeighted,
+                glvq_gradient: GlvqGradient::AsPrinted,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -246,7 +246,7 @@ mod tests {
             every: 22,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
-            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            glvq_gradient: GlvqGradient::AsPrinted,
             seed: 2,
         };
         let learners = GridLearner::parse_list("SOM<=>SOM,SSSOM,LVQ1").unwrap();
