@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use afford_experiments::online::{
-    append_line, check_findings, end_table, run_and_write, DualView, Finding, GridLearner, OnlineProtocol,
+    append_line, check_findings, end_table, run_and_write, DualView, FigureSet, Finding, GridLearner, OnlineProtocol,
     OnlineResult, Preset, Rates,
 };
 
@@ -119,7 +119,15 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
         seed: a.seed,
     };
     let pb = progress_bar(a.quiet);
-    let w = run_and_write(&a.out, &data.name, &data, &learners, &protocol, &pb)?;
+    let w = run_and_write(
+        &a.out,
+        &data.name,
+        &data,
+        &learners,
+        &protocol,
+        FigureSet::ThreeClass,
+        &pb,
+    )?;
     pb.finish_and_clear();
     append_line(&a.out.join("commands.txt"), &command_line())?;
     emit(&report(&data.name, &w.result, w.files.len(), &a.out));
@@ -207,7 +215,7 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
         }
         let pb = progress_bar(a.quiet);
         pb.set_message(p.tag.clone());
-        let w = run_and_write(&out, &p.tag, &p.data, &p.learners, &p.protocol, &pb)?;
+        let w = run_and_write(&out, &p.tag, &p.data, &p.learners, &p.protocol, p.figures, &pb)?;
         pb.finish_and_clear();
         let part = report(&p.tag, &w.result, w.files.len(), &out);
         emit(&part);

@@ -197,12 +197,23 @@ fn draw(dir: &Path, tag: &str, r: &OnlineResult, panels: &[Panel]) -> Result<Vec
     Ok(written)
 }
 
-/// Draws every figure of `result` into `dir`, file names ending in `-{tag}`
-/// (e.g. `fig7.6-lvq1-2ep.png`), and the relevance bar plots (Fig. 7.9 for
-/// the three-class set, 7.14 for the five-class sets). Panels whose
-/// learners were not run are skipped. Returns the files written.
-pub fn write_figures(dir: &Path, tag: &str, result: &OnlineResult) -> Result<Vec<PathBuf>> {
-    let five = result.dataset.starts_with("five-class");
+/// Which of the thesis's figure layouts a run is drawn in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FigureSet {
+    /// Figs. 7.4–7.11 and the relevance bars of Fig. 7.9: the three-class
+    /// set of Sec. 7.2.4, and the layout for a user's own two-view data.
+    ThreeClass,
+    /// Figs. 7.12–7.13 and the relevance bars of Fig. 7.14: the five-class
+    /// sets of Sec. 7.2.5.
+    FiveClass,
+}
+
+/// Draws every figure of `result` into `dir` in the layout `set`, file
+/// names ending in `-{tag}` (e.g. `fig7.6-lvq1-2ep.png`), and the relevance
+/// bar plots (Fig. 7.9 or 7.14). Panels whose learners were not run are
+/// skipped. Returns the files written.
+pub fn write_figures(dir: &Path, tag: &str, result: &OnlineResult, set: FigureSet) -> Result<Vec<PathBuf>> {
+    let five = set == FigureSet::FiveClass;
     let panels = if five {
         five_class_panels()
     } else {

@@ -41,7 +41,7 @@ mod grid;
 mod run;
 
 pub use data::DualView;
-pub use figures::{check_findings, write_figures, Finding};
+pub use figures::{check_findings, write_figures, FigureSet, Finding};
 pub use grid::{GridLearner, Rates, Score, SsRelevance, Variant};
 pub use run::{append_line, end_table, run_and_write, Preset, Written};
 

@@ -9,7 +9,7 @@ use std::sync::Mutex;
 use afford_learner::lvq::GlvqGradient;
 use indicatif::ProgressBar;
 
-use super::figures::write_figures;
+use super::figures::{write_figures, FigureSet};
 use super::grid::{GridLearner, Rates};
 use super::{evaluate_online, write_curves_csv, DualView, OnlineProtocol, OnlineResult, RunResult};
 use crate::error::{ExperimentError, Result};
@@ -26,6 +26,8 @@ pub struct Preset {
     pub protocol: OnlineProtocol,
     /// The learners.
     pub learners: Vec<GridLearner>,
+    /// The thesis's figures it is drawn in.
+    pub figures: FigureSet,
 }
 
 /// Training samples per fold of `k`-fold cross-validation on `n` samples (rounded down).
@@ -64,6 +66,7 @@ impl Preset {
                 .copied()
                 .collect(),
             data,
+            figures: FigureSet::ThreeClass,
         }
     }
 
@@ -91,6 +94,7 @@ impl Preset {
                 seed,
             },
             learners: Self::five_class_learners(),
+            figures: FigureSet::FiveClass,
             data,
         }
     }
@@ -115,6 +119,7 @@ impl Preset {
                 seed,
             },
             learners: Self::five_class_learners(),
+            figures: FigureSet::FiveClass,
             data,
         }
     }
@@ -138,13 +143,15 @@ fn create(path: &Path) -> Result<File> {
 /// Runs `learners` on `data` under `protocol` and writes into `dir`:
 /// `runs-{tag}.jsonl` (one line per learner × trial × fold, appended as
 /// each run finishes, so an interrupted run keeps what it measured),
-/// `curves-{tag}.csv`, `result-{tag}.json` and the figures.
+/// `curves-{tag}.csv`, `result-{tag}.json` and the figures in the layout
+/// `figures`.
 pub fn run_and_write(
     dir: &Path,
     tag: &str,
     data: &DualView,
     learners: &[GridLearner],
     protocol: &OnlineProtocol,
+    figures: FigureSet,
     progress: &ProgressBar,
 ) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(|e| ExperimentError::Write {
@@ -178,7 +185,7 @@ pub fn run_and_write(
         &serde_json::to_string_pretty(&result).expect("results serialise"),
     )?;
     files.push(json);
-    files.extend(write_figures(dir, tag, &result)?);
+    files.extend(write_figures(dir, tag, &result, figures)?);
     Ok(Written { result, files })
 }
 
@@ -250,13 +257,26 @@ mod tests {
             seed: 2,
         };
         let learners = GridLearner::parse_list("SOM<=>SOM,SSSOM,LVQ1").unwrap();
-        let w = run_and_write(dir.path(), "t", &data, &learners, &protocol, &ProgressBar::hidden()).unwrap();
+        let mut data = data;
+        // the layout is the caller's choice, whatever the data are called
+        data.name = "five-class-lookalike".into();
+        let w = run_and_write(
+            dir.path(),
+            "t",
+            &data,
+            &learners,
+            &protocol,
+            FigureSet::ThreeClass,
+            &ProgressBar::hidden(),
+        )
+        .unwrap();
         let runs = std::fs::read_to_string(dir.path().join("runs-t.jsonl")).unwrap();
         assert_eq!(runs.lines().count(), 9);
         let csv = std::fs::read_to_string(dir.path().join("curves-t.csv")).unwrap();
         assert!(csv.starts_with("learner,variant,step"));
         assert!(dir.path().join("fig7.5-sssom-t.png").exists());
         assert!(dir.path().join("fig7.4-discovery-t.png").exists());
+        assert!(!dir.path().join("fig7.12-discovery-t.png").exists());
         assert!(w.files.len() > 5);
         assert!(end_table(&w.result).contains("(SOM → SOM) ⇔ SOM PC+FRC"));
     }
