@@ -140,15 +140,12 @@ pub struct ContactDetection {
 }
 
 impl ContactDetection {
-    /// The contact frame, or [`PerceptionError::NoObject`] saying that no
-    /// contact was detected (e.g. the arm missed the object).
+    /// The contact frame, or [`PerceptionError::NoContact`] when none was
+    /// detected (e.g. the arm missed the object).
     pub fn frame(&self) -> Result<usize> {
-        self.contact.ok_or_else(|| PerceptionError::NoObject {
-            reason: format!(
-                "no arm–object contact detected in {} frames (largest jump {:.0} pixels)",
-                self.areas.len(),
-                self.jumps.iter().cloned().fold(0.0, f64::max)
-            ),
+        self.contact.ok_or_else(|| PerceptionError::NoContact {
+            frames: self.areas.len(),
+            largest_jump: self.jumps.iter().cloned().fold(0.0, f64::max),
         })
     }
 }
@@ -350,7 +347,7 @@ mod tests {
         let still = vec![&frames[0]; 12];
         let d = detect_contact(&still, &windows, Reference::PreviousFrame, &ContactParams::default()).unwrap();
         assert_eq!(d.contact, None);
-        assert!(matches!(d.frame(), Err(PerceptionError::NoObject { .. })));
+        assert!(matches!(d.frame(), Err(PerceptionError::NoContact { .. })));
         assert!(detect_contact(
             &refs[..3],
             &windows,

@@ -46,6 +46,15 @@ pub enum PerceptionError {
         /// Why.
         reason: String,
     },
+    /// The push video shows no arm–object contact (e.g. the arm missed the
+    /// object), so no effect can be measured.
+    #[error("no arm–object contact detected in {frames} frames (largest jump {largest_jump:.0} pixels)")]
+    NoContact {
+        /// Frames searched.
+        frames: usize,
+        /// The largest frame-to-frame jump of the moving area seen, pixels.
+        largest_jump: f64,
+    },
     /// A fit did not produce a usable model (degenerate points, no consensus).
     #[error("{what} fit failed: {reason}")]
     FitFailed {
