@@ -4,31 +4,18 @@
 //! push on each rig with a 320×240 video. Target: ≤ 300 ms per trial.
 //! `cargo bench -p afford-perception --bench perceive`.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use afford_perception::perceive::{perceive_trial, PerceiveParams};
 use afford_perception::trial_folder::TrialFolder;
-use afford_sim::capture::{run_trial, CaptureOptions};
 use afford_sim::output::write_trial;
-use afford_sim::scene::Scene;
-use afford_sim::trial::TrialRequest;
+use common::push_trial;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn record(scene: &str, object: &str, dir: &std::path::Path) -> TrialFolder {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let s = Scene::load(root.join(format!("scenes/{scene}.toml"))).expect("scene");
-    let req = TrialRequest {
-        object: object.into(),
-        pose: None,
-        push: None,
-        seed: 1,
-    };
-    let opts = CaptureOptions {
-        video: true,
-        video_size: Some((320, 240)),
-        depth_before_after: true,
-        background: true,
-    };
     let out = dir.join(scene);
-    write_trial(&out, &run_trial(&s, &req, &opts).expect("trial")).expect("write");
+    write_trial(&out, &push_trial(scene, object, 1, None)).expect("write");
     TrialFolder::open(out).expect("folder")
 }
 

@@ -5,6 +5,9 @@
 //!
 //! `cargo bench -p afford-perception --bench segmentation`
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use afford_perception::cloud::{DepthImage, Intrinsics, Rigid};
 use afford_perception::graphcut::ImageRef;
 use afford_perception::segment::{segment, Frame, Mode, SegmentParams};
@@ -37,8 +40,7 @@ impl Owned {
 }
 
 fn render(scene: &str, object: &str) -> Owned {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let s = Scene::load(root.join(format!("scenes/{scene}.toml"))).expect("scene");
+    let s = Scene::load(common::workspace().join(format!("scenes/{scene}.toml"))).expect("scene");
     let req = TrialRequest {
         object: object.into(),
         pose: None,
@@ -51,19 +53,11 @@ fn render(scene: &str, object: &str) -> Owned {
         .into_iter()
         .find(|f| f.depth.is_some())
         .expect("depth camera");
-    let d = f.depth.expect("depth");
-    let i = f.camera.intrinsics;
+    let (depth, k, cam) = common::sensor_inputs(&f);
     Owned {
-        depth: DepthImage::new(d.width, d.height, d.data).expect("depth"),
-        k: Intrinsics {
-            width: i.width,
-            height: i.height,
-            fx: i.fx,
-            fy: i.fy,
-            cx: i.cx,
-            cy: i.cy,
-        },
-        cam: Rigid(f.camera.camera_to_world),
+        depth,
+        k,
+        cam,
         grey: f.intensity,
         rgb: f.colour,
     }

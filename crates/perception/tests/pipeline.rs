@@ -7,23 +7,14 @@
 
 mod common;
 
-use common::workspace;
+use common::{push_trial, truth_at, workspace};
 
 use afford_perception::perceive::{perceive_trial, PerceiveParams, Rig};
 use afford_perception::shape2d::BinaryMask;
 use afford_perception::trial_folder::TrialFolder;
-use afford_sim::capture::{run_trial, CaptureOptions};
 use afford_sim::output::write_trial;
 use afford_sim::scene::Scene;
-use afford_sim::trial::{GroundTruth, Outcome, TrialRequest};
-
-fn truth_at(g: &GroundTruth, t: f64) -> [f64; 3] {
-    let s = &g.steps;
-    let i = s.partition_point(|r| (r.t as f64) < t).clamp(1, s.len() - 1);
-    let (a, b) = (&s[i - 1], &s[i]);
-    let w = ((t - a.t as f64) / (b.t - a.t) as f64).clamp(0.0, 1.0);
-    [0, 1, 2].map(|k| a.position[k] as f64 * (1.0 - w) + b.position[k] as f64 * w)
-}
+use afford_sim::trial::Outcome;
 
 fn iou(a: &BinaryMask, truth: &[u8]) -> f64 {
     let (mut i, mut u) = (0usize, 0usize);
@@ -46,21 +37,9 @@ struct Row {
 
 fn run_scene(scene: &str, dir: &std::path::Path) -> Vec<Row> {
     let s = Scene::load(workspace().join(format!("scenes/{scene}.toml"))).expect("scene");
-    let opts = CaptureOptions {
-        video: true,
-        video_size: Some((320, 240)),
-        depth_before_after: true,
-        background: true,
-    };
     let mut rows = Vec::new();
     for object in &s.objects {
-        let req = TrialRequest {
-            object: object.clone(),
-            pose: None,
-            push: None,
-            seed: 1,
-        };
-        let trial = run_trial(&s, &req, &opts).expect("trial");
+        let trial = push_trial(scene, object, 1, None);
         assert_eq!(trial.truth.ground.outcome, Outcome::Completed, "{scene}/{object}");
         let out = dir.join(format!("{scene}-{object}"));
         write_trial(&out, &trial).expect("write");

@@ -8,9 +8,9 @@
 
 mod common;
 
-use common::{depth, intrinsics, workspace};
+use common::{depth, intrinsics, pre_push_object, push_trial, truth_at};
 
-use afford_perception::cloud::{depth_to_table_cloud, DepthImage, PointCloud, Rigid};
+use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
     resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
@@ -18,103 +18,13 @@ use afford_perception::tracking::{
 };
 use afford_perception::trajectory::{ImageWindow, Trajectory};
 use afford_perception::PerceptionError;
-use afford_sim::capture::{run_trial, CaptureOptions, Trial};
-use afford_sim::scene::Scene;
-use afford_sim::trial::{GroundTruth, Outcome, TrialRequest};
+use afford_sim::capture::Trial;
+use afford_sim::trial::{GroundTruth, Outcome};
 
 fn trial(scene: &str, object: &str, seed: u64) -> Trial {
-    let s = Scene::load(workspace().join(format!("scenes/{scene}.toml"))).expect("scene");
-    let req = TrialRequest {
-        object: object.into(),
-        pose: None,
-        push: None,
-        seed,
-    };
-    let opts = CaptureOptions {
-        video: true,
-        video_size: Some((320, 240)),
-        depth_before_after: true,
-        background: true,
-    };
-    let t = run_trial(&s, &req, &opts).expect("trial");
+    let t = push_trial(scene, object, seed, None);
     assert_eq!(t.truth.ground.outcome, Outcome::Completed, "{scene}/{object}");
     t
-}
-
-/// The caller's pre-push segmentation, from sensor data only: the depth
-/// camera's frame before the push minus its background frame (4 mm), the
-/// points at least 5 mm above the table, and the largest 4-connected image
-/// region of them whose neighbouring depths differ by less than 2 cm.
-fn segment_pre_push(t: &Trial) -> PointCloud {
-    let before = t
-        .sensors
-        .before
-        .iter()
-        .find(|f| f.depth.is_some())
-        .expect("depth camera");
-    let background = t
-        .sensors
-        .background
-        .iter()
-        .find(|f| f.camera.name == before.camera.name)
-        .expect("background");
-    let fg = depth(before).subtract_background(&depth(background), 0.004).unwrap();
-    let k = intrinsics(before);
-    let cloud = depth_to_table_cloud(&fg, &k, &Rigid(before.camera.camera_to_world), None).unwrap();
-    let (w, h) = (k.width as usize, k.height as usize);
-    let mut at = vec![usize::MAX; w * h];
-    for (i, p) in cloud.points.iter().enumerate() {
-        if p[2] > 0.005 && p[2] < 0.6 {
-            let [u, v] = cloud.pixels[i];
-            at[v as usize * w + u as usize] = i;
-        }
-    }
-    let mut seen = vec![false; w * h];
-    let mut best: Vec<usize> = vec![];
-    for s in 0..w * h {
-        if at[s] == usize::MAX || seen[s] {
-            continue;
-        }
-        seen[s] = true;
-        let mut stack = vec![s];
-        let mut comp = vec![];
-        while let Some(j) = stack.pop() {
-            comp.push(at[j]);
-            let (x, y) = (j % w, j / w);
-            for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
-                    continue;
-                }
-                let n = ny as usize * w + nx as usize;
-                if at[n] != usize::MAX && !seen[n] && (fg.data[n] - fg.data[j]).abs() < 0.02 {
-                    seen[n] = true;
-                    stack.push(n);
-                }
-            }
-        }
-        if comp.len() > best.len() {
-            best = comp;
-        }
-    }
-    cloud.select(&best)
-}
-
-/// The true object position at time `t`, interpolated between physics steps.
-fn truth_at(g: &GroundTruth, t: f64) -> [f64; 3] {
-    let s = &g.steps;
-    let i = s.partition_point(|r| (r.t as f64) < t);
-    let p = |r: &afford_sim::trial::StepRecord| r.position.map(|x| x as f64);
-    if i == 0 {
-        return p(&s[0]);
-    }
-    if i >= s.len() {
-        return p(&s[s.len() - 1]);
-    }
-    let (a, b) = (&s[i - 1], &s[i]);
-    let w = (t - a.t as f64) / (b.t - a.t) as f64;
-    let (pa, pb) = (p(a), p(b));
-    [0, 1, 2].map(|k| pa[k] * (1.0 - w) + pb[k] * w)
 }
 
 /// The first video frame at or after the true start of contact.
@@ -199,7 +109,7 @@ fn check(label: &str, s: &Score, contact: (Option<usize>, usize), ms: f64, frame
 
 fn katana(object: &str, seed: u64) {
     let t = trial("katana", object, seed);
-    let prior = ObjectPrior::from_top_view_cloud(&segment_pre_push(&t).points, &TABLE_PLANE).unwrap();
+    let prior = ObjectPrior::from_top_view_cloud(&pre_push_object(&t).points, &TABLE_PLANE).unwrap();
     let v = &t.sensors.video[0];
     let frames = colour_frames(&t);
     let bg = video_background(&t);
@@ -226,7 +136,7 @@ fn katana(object: &str, seed: u64) {
 
 fn kuka(object: &str, seed: u64) {
     let t = trial("kuka", object, seed);
-    let model = segment_pre_push(&t);
+    let model = pre_push_object(&t);
     let v = &t.sensors.video[0];
     let depths: Vec<DepthImage> = t.sensors.video.iter().map(depth).collect();
     let frames: Vec<DepthFrame> = t
@@ -296,7 +206,7 @@ fn kuka_sliding_box() {
 #[test]
 fn colour_tracker_is_reproducible_and_reports_a_lost_object() {
     let t = trial("katana", "sprite_can", 4);
-    let prior = ObjectPrior::from_top_view_cloud(&segment_pre_push(&t).points, &TABLE_PLANE).unwrap();
+    let prior = ObjectPrior::from_top_view_cloud(&pre_push_object(&t).points, &TABLE_PLANE).unwrap();
     let v = &t.sensors.video[0];
     let (k, ext) = (intrinsics(v), Rigid(v.camera.camera_to_world));
     let frames = colour_frames(&t);
@@ -335,7 +245,7 @@ fn colour_tracker_is_reproducible_and_reports_a_lost_object() {
 #[test]
 fn cloud_tracker_reports_a_lost_object() {
     let t = trial("kuka", "coffee_box", 2);
-    let model = segment_pre_push(&t);
+    let model = pre_push_object(&t);
     let v = &t.sensors.video[0];
     let depths: Vec<DepthImage> = t.sensors.video.iter().map(depth).collect();
     // From frame 3 on, every depth is missing.
