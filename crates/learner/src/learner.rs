@@ -125,20 +125,26 @@ impl LearnerKind {
     }
 }
 
+/// A learner's name in the thesis's notation reduced to one spelling:
+/// upper case, ASCII arrows (`->`, `<=>`) as Unicode (`→`, `⇔`), no spaces.
+/// `(som->lvq1) <=> som` becomes `(SOM→LVQ1)⇔SOM`.
+pub fn canonical_notation(s: &str) -> String {
+    s.to_uppercase()
+        .replace("<=>", "⇔")
+        .replace("->", "→")
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect()
+}
+
 impl std::str::FromStr for LearnerKind {
     type Err = LearnerError;
 
     /// Parses a short name (`SSLVQ`) or the thesis's notation in Unicode or
     /// ASCII (`(SOM → LVQ1) ⇔ SOM`, `(SOM->LVQ1)<=>SOM`), ignoring case and
-    /// spaces.
+    /// spaces ([`canonical_notation`]).
     fn from_str(s: &str) -> Result<Self> {
-        let t: String = s
-            .to_uppercase()
-            .replace("<=>", "⇔")
-            .replace("->", "→")
-            .chars()
-            .filter(|c| !c.is_whitespace())
-            .collect();
+        let t = canonical_notation(s);
         Ok(match t.as_str() {
             "SOM⇔SOM" | "SOMSOM" => LearnerKind::SomSom,
             "SSSOM" | "(SOM→SOM)⇔SOM" => LearnerKind::SsSom,

@@ -10,7 +10,9 @@
 
 use afford_learner::codebook::{weighted_sq_distance, Codebook};
 use afford_learner::lattice::{Lattice, LatticeShape};
-use afford_learner::learner::{LearnerKind as SsKind, LearnerParams, PhaseSwitch, SelfSupervisedLearner};
+use afford_learner::learner::{
+    canonical_notation, LearnerKind as SsKind, LearnerParams, PhaseSwitch, SelfSupervisedLearner,
+};
 use afford_learner::lvq::{balanced_labels, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
 use afford_learner::scaling::MinMaxScaler;
 use afford_learner::schedule::Schedule;
@@ -165,16 +167,9 @@ impl GridLearner {
         if let Ok(kind) = name.parse::<SsKind>() {
             return Ok(GridLearner::ss(kind, SsRelevance::None));
         }
-        let t: String = name
-            .to_uppercase()
-            .replace("<=>", "⇔")
-            .replace("->", "→")
-            .chars()
-            .filter(|c| !c.is_whitespace())
-            .collect();
+        let t = canonical_notation(name);
         for l in Self::SELF_SUPERVISED {
-            let n: String = l.notation().chars().filter(|c| !c.is_whitespace()).collect();
-            if t == n || t == l.short_name() {
+            if t == canonical_notation(&l.notation()) || t == l.short_name() {
                 return Ok(l);
             }
         }

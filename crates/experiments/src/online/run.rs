@@ -79,24 +79,7 @@ impl Preset {
     /// constant α = 0.2, switch at one fifth; 50 evaluations per run; the
     /// output-view relevance refreshed every tenth of the run.
     pub fn five_class_small(seed: u64) -> Preset {
-        let data = DualView::five_class_small(seed);
-        let planned = train_len(data.len(), 10);
-        Preset {
-            tag: "5class-small".into(),
-            protocol: OnlineProtocol {
-                folds: 10,
-                trials: 10,
-                epochs: 1,
-                every: (planned / 50).max(1),
-                rates: Rates::five_class(0.2, 0.2),
-                output_relevance_every: Some((planned / 10).max(1)),
-                glvq_gradient: GlvqGradient::AsPrinted,
-                seed,
-            },
-            learners: Self::five_class_learners(),
-            figures: FigureSet::FiveClass,
-            data,
-        }
+        Self::five_class("5class-small", DualView::five_class_small(seed), 10, 10, 50, 0.2, seed)
     }
 
     /// Sec. 7.2.3.2, large set: 50,000 samples, one trial of 5-fold CV (the
@@ -104,16 +87,29 @@ impl Preset {
     /// 40 evaluations per run; the output-view relevance refreshed every
     /// tenth of the run.
     pub fn five_class_large(seed: u64) -> Preset {
-        let data = DualView::five_class_large(seed);
-        let planned = train_len(data.len(), 5);
+        Self::five_class("5class-large", DualView::five_class_large(seed), 5, 1, 40, 0.1, seed)
+    }
+
+    /// A one-pass five-class run with constant `α` and the phase switch at
+    /// the fraction `α` of the run (both 0.2 or both 0.1 in Sec. 7.2.3.2).
+    fn five_class(
+        tag: &str,
+        data: DualView,
+        folds: usize,
+        trials: usize,
+        evaluations: u64,
+        alpha: f64,
+        seed: u64,
+    ) -> Preset {
+        let planned = train_len(data.len(), folds);
         Preset {
-            tag: "5class-large".into(),
+            tag: tag.into(),
             protocol: OnlineProtocol {
-                folds: 5,
-                trials: 1,
+                folds,
+                trials,
                 epochs: 1,
-                every: (planned / 40).max(1),
-                rates: Rates::five_class(0.1, 0.1),
+                every: (planned / evaluations).max(1),
+                rates: Rates::five_class(alpha, alpha),
                 output_relevance_every: Some((planned / 10).max(1)),
                 glvq_gradient: GlvqGradient::AsPrinted,
                 seed,
