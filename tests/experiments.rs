@@ -63,7 +63,6 @@ fn shortened_table_7_2_writes_csv_json_and_figure() {
         }
     }
     assert!(differ > 0, "the two readings gave the same relevance-GLVQ cells");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -88,7 +87,6 @@ fn shortened_table_7_3_runs_the_svm() {
     assert!(out.contains("SVM") && out.contains("(96±6)"), "{out}");
     let csv = std::fs::read_to_string(dir.join("out/table-7.3/results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -123,7 +121,6 @@ fn cv_on_a_users_csv() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stdout).contains("FC2GLVQ"));
     assert!(dir.join("out/cv/results.json").exists());
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -166,5 +163,4 @@ fn bad_input_gives_clear_errors() {
         "{e}"
     );
     assert!(!dir.join("out").exists() || std::fs::read_dir(dir.join("out")).unwrap().next().is_none());
-    std::fs::remove_dir_all(&dir).ok();
 }

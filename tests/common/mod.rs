@@ -3,7 +3,7 @@
 
 #![allow(dead_code)] // each test file uses its own subset
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 /// Runs `afford ARGS…` in `dir`.
@@ -30,12 +30,41 @@ pub fn stderr(o: &Output) -> String {
     text(&o.stderr)
 }
 
-/// A fresh, empty folder for one test (`name` keeps tests apart).
-pub fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("afford-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh, empty folder for one test (`name` keeps tests apart), removed
+/// when the test ends. A failing test keeps it and prints where it is, so
+/// what the binary wrote can be looked at.
+pub fn scratch(name: &str) -> Scratch {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("afford-e2e-{name}-"))
+        .tempdir()
+        .expect("a scratch folder can be made");
+    Scratch(Some(dir))
+}
+
+/// The folder [`scratch`] made; dereferences to its path.
+pub struct Scratch(Option<tempfile::TempDir>);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.0.as_ref().expect("present until dropped").path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if let Some(dir) = self.0.take() {
+            if std::thread::panicking() {
+                eprintln!("test failed; its folder is kept at {}", dir.keep().display());
+            }
+        }
+    }
 }
 
 /// Writes the three-class dual-view set (Sec. 7.2.1.1, drawn from `seed`) as
