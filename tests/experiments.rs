@@ -85,6 +85,14 @@ fn shortened_table_7_3_runs_the_svm() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let out = text(&o.stdout);
     assert!(out.contains("SVM") && out.contains("(96±6)"), "{out}");
+    assert!(
+        out.contains("means-300 (1 trial(s) × 10-fold, 2 epoch(s), α = 0.1, as-printed GLVQ step)"),
+        "the printed table names its protocol: {out}"
+    );
+    assert!(
+        out.contains("means-300 (1 trial(s) × 10-fold, 2 epoch(s), α = 0.1, as-printed GLVQ step)"),
+        "the printed table names its protocol: {out}"
+    );
     let csv = std::fs::read_to_string(dir.join("out/table-7.3/results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
 }

@@ -461,63 +461,95 @@ fn figure_7_1(report: &Report, data: &Dataset, dir: &Path) -> Result<()> {
     crate::plot::relevance_bars(&dir.join(format!("figure-7.1-{}.png", data.name)), &title, &series)
 }
 
-/// Table 7.3 as text: FC1GLVQ, FC2GLVQ and SVM per dataset, "ours (thesis)".
-pub fn render_7_3(report: &Report) -> String {
-    let cols = ["FC1GLVQ", "FC2GLVQ", "SVM"];
-    let mut s = format!("{:<12}{:>17}{:>17}{:>17}\n", "DATASET", cols[0], cols[1], cols[2]);
-    let mut dsets: Vec<String> = Vec::new();
+/// The settings behind a Table 7.3 report, one line: the LVQ regime, its
+/// trials and epochs, the GLVQ step, and the SVM's selection.
+fn protocol_line_7_3(report: &Report) -> String {
+    let lvq = report.regimes.first().map_or(String::new(), |r| {
+        format!(
+            "FC1GLVQ, FC2GLVQ: {} ({} trial(s) × {}-fold, {} epoch(s), α = {}, {} GLVQ step); ",
+            r.id,
+            r.trials,
+            report.protocol.folds,
+            r.epochs,
+            r.alpha,
+            report.protocol.glvq_gradient.name()
+        )
+    });
+    format!("{lvq}SVM: RBF kernel, C and γ by an inner cross-validated grid search on each training fold")
+}
+
+/// The columns of Table 7.3.
+const TABLE_7_3_COLUMNS: [&str; 3] = ["FC1GLVQ", "FC2GLVQ", "SVM"];
+
+/// Table 7.3's rows: per dataset (in the order the cells came) its thesis
+/// row name and one text per column, `cell(ours, thesis)` with the thesis's
+/// `m±sd` (empty where the thesis has none); a missing cell is empty.
+fn rows_7_3(report: &Report, cell: impl Fn(String, String) -> String) -> Vec<(String, Vec<String>)> {
+    let mut dsets: Vec<&str> = Vec::new();
     for c in &report.cells {
-        if !dsets.contains(&c.dataset) {
-            dsets.push(c.dataset.clone());
+        if !dsets.contains(&c.dataset.as_str()) {
+            dsets.push(&c.dataset);
         }
     }
-    for d in &dsets {
-        let _ = write!(s, "{:<12}", thesis_row_name(d));
-        for l in cols {
-            let text = report
-                .cells
+    dsets
+        .into_iter()
+        .map(|d| {
+            let texts = TABLE_7_3_COLUMNS
                 .iter()
-                .find(|c| &c.dataset == d && c.learner == l)
-                .map_or(String::new(), |c| {
-                    let th = c
-                        .thesis_mean
-                        .zip(c.thesis_sd)
-                        .map_or(String::new(), |(m, sd)| format!("({m}±{sd})"));
-                    format!("{} {th}", pct(c.mean, c.sd))
-                });
-            let _ = write!(s, "{text:>17}");
+                .map(|&l| {
+                    report
+                        .cells
+                        .iter()
+                        .find(|c| c.dataset == d && c.learner == l)
+                        .map_or(String::new(), |c| {
+                            let th = c
+                                .thesis_mean
+                                .zip(c.thesis_sd)
+                                .map_or(String::new(), |(m, sd)| format!("{m}±{sd}"));
+                            cell(pct(c.mean, c.sd), th)
+                        })
+                })
+                .collect();
+            (thesis_row_name(d), texts)
+        })
+        .collect()
+}
+
+/// Table 7.3 as text: FC1GLVQ, FC2GLVQ and SVM per dataset, "ours (thesis)",
+/// under a line naming the protocol.
+pub fn render_7_3(report: &Report) -> String {
+    let mut s = format!("{}\n{:<12}", protocol_line_7_3(report), "DATASET");
+    for l in TABLE_7_3_COLUMNS {
+        let _ = write!(s, "{l:>17}");
+    }
+    s.push('\n');
+    let cell = |ours: String, th: String| {
+        if th.is_empty() {
+            format!("{ours} ")
+        } else {
+            format!("{ours} ({th})")
+        }
+    };
+    for (name, texts) in rows_7_3(report, cell) {
+        let _ = write!(s, "{name:<12}");
+        for t in texts {
+            let _ = write!(s, "{t:>17}");
         }
         s.push('\n');
     }
     s
 }
 
-/// Table 7.3 as Markdown.
+/// Table 7.3 as Markdown, under a line naming the protocol.
 pub fn markdown_7_3(report: &Report) -> String {
-    let mut s = String::from("| dataset | FC1GLVQ | FC2GLVQ | SVM |\n|---|---|---|---|\n");
-    let mut dsets: Vec<String> = Vec::new();
-    for c in &report.cells {
-        if !dsets.contains(&c.dataset) {
-            dsets.push(c.dataset.clone());
-        }
-    }
-    for d in &dsets {
-        let _ = write!(s, "| {} |", thesis_row_name(d));
-        for l in ["FC1GLVQ", "FC2GLVQ", "SVM"] {
-            let text = report
-                .cells
-                .iter()
-                .find(|c| &c.dataset == d && c.learner == l)
-                .map_or(String::new(), |c| {
-                    let th = c
-                        .thesis_mean
-                        .zip(c.thesis_sd)
-                        .map_or(String::new(), |(m, sd)| format!(" / {m}±{sd}"));
-                    format!("{}{th}", pct(c.mean, c.sd))
-                });
-            let _ = write!(s, " {text} |");
-        }
-        s.push('\n');
+    let mut s = format!(
+        "{}\n\n| dataset | {} |\n|---|---|---|---|\n",
+        protocol_line_7_3(report),
+        TABLE_7_3_COLUMNS.join(" | ")
+    );
+    let cell = |ours: String, th: String| if th.is_empty() { ours } else { format!("{ours} / {th}") };
+    for (name, texts) in rows_7_3(report, cell) {
+        let _ = writeln!(s, "| {name} | {} |", texts.join(" | "));
     }
     s
 }
