@@ -17,11 +17,11 @@ mod common;
 use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
-    resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
-    ObjectPrior, TABLE_PLANE,
+    resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, ObjectPrior,
+    TABLE_PLANE,
 };
 use afford_perception::trajectory::ImageWindow;
-use common::{depth, intrinsics, pre_push_object, push_trial};
+use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn bench(c: &mut Criterion) {
@@ -73,16 +73,7 @@ fn bench(c: &mut Criterion) {
     let (k, ext) = (intrinsics(v), Rigid(v.camera.camera_to_world));
     let model = pre_push_object(&ku);
     let depths: Vec<DepthImage> = ku.sensors.video.iter().map(depth).collect();
-    let dframes: Vec<DepthFrame> = ku
-        .sensors
-        .video
-        .iter()
-        .zip(&depths)
-        .map(|(f, d)| DepthFrame {
-            t: f.t as f64,
-            depth: d,
-        })
-        .collect();
+    let dframes = depth_frames(&ku, &depths);
     let cp = CloudTrackParams::default();
     g.bench_function(format!("cloud_kinect_320x240_{}frames", dframes.len()), |b| {
         b.iter(|| track_cloud(&dframes, &k, &ext, &model, &cp).expect("track"))

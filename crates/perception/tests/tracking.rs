@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{depth, intrinsics, pre_push_object, push_trial, truth_at};
+use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, truth_at};
 
 use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
@@ -139,16 +139,7 @@ fn kuka(object: &str, seed: u64) {
     let model = pre_push_object(&t);
     let v = &t.sensors.video[0];
     let depths: Vec<DepthImage> = t.sensors.video.iter().map(depth).collect();
-    let frames: Vec<DepthFrame> = t
-        .sensors
-        .video
-        .iter()
-        .zip(&depths)
-        .map(|(f, d)| DepthFrame {
-            t: f.t as f64,
-            depth: d,
-        })
-        .collect();
+    let frames = depth_frames(&t, &depths);
     let start = std::time::Instant::now();
     let r = track_cloud(
         &frames,

@@ -36,6 +36,21 @@ pub fn depth(f: &Frames) -> DepthImage {
     DepthImage::new(d.width, d.height, d.data.clone()).expect("depth")
 }
 
+/// The trial's depth video as the RGB-D tracker's input: one frame per
+/// image of `depths` (the video's depth images, in order, from [`depth`]),
+/// stamped with the video frame's time.
+pub fn depth_frames<'a>(t: &Trial, depths: &'a [DepthImage]) -> Vec<afford_perception::tracking::DepthFrame<'a>> {
+    t.sensors
+        .video
+        .iter()
+        .zip(depths)
+        .map(|(f, d)| afford_perception::tracking::DepthFrame {
+            t: f.t as f64,
+            depth: d,
+        })
+        .collect()
+}
+
 /// Depth, intrinsics and the camera-to-table extrinsics of a frame.
 pub fn sensor_inputs(f: &Frames) -> (DepthImage, Intrinsics, Rigid) {
     (depth(f), intrinsics(f), Rigid(f.camera.camera_to_world))
