@@ -305,6 +305,14 @@ impl Dataset {
             .into());
         }
         let features = table.numeric(&columns)?;
+        if let Some(i) = features.iter().position(|row| row.iter().all(|v| v.is_nan())) {
+            return Err(DataError::AtLine {
+                path: table.source().to_string(),
+                line: table.lines().get(i).copied().unwrap_or(0),
+                message: "every feature of this row is missing".into(),
+            }
+            .into());
+        }
         let (labels, class_names) = table.labels(label)?;
         let name = Path::new(table.source())
             .file_stem()
@@ -432,5 +440,7 @@ mod tests {
         let e = csv("a,kind\n1,x\n2,x\n", "kind").unwrap_err().to_string();
         assert!(e.contains("1 class"), "{e}");
         assert!(csv("kind\nx\ny\n", "kind").is_err());
+        let e = csv("a,b,kind\n1,2,x\n\nNA,?,y\n", "kind").unwrap_err().to_string();
+        assert!(e.starts_with("user.csv:4: every feature"), "{e}");
     }
 }

@@ -42,6 +42,24 @@ pub enum DataError {
         /// The cell's text.
         cell: String,
     },
+    /// A numeric cell whose value is beyond the range of a 64-bit float
+    /// (magnitude above about 1.8e308, e.g. `1e400`).
+    #[error(
+        "{path}:{line}: column `{column}` (#{index}): `{cell}` is out of range for a 64-bit float \
+         (largest magnitude is about 1.8e308)"
+    )]
+    OutOfRange {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: u64,
+        /// Column header.
+        column: String,
+        /// 0-based column index.
+        index: usize,
+        /// The cell's text.
+        cell: String,
+    },
     /// A column reference matches no column.
     #[error("{path}: no column `{reference}`; columns are: {available}")]
     NoSuchColumn {
@@ -51,6 +69,36 @@ pub enum DataError {
         reference: String,
         /// The header, comma-separated.
         available: String,
+    },
+    /// A column range whose end comes before its start (`O9a..O1a`, `5-3`).
+    #[error(
+        "{path}: column range `{reference}` is reversed: its end `{end}` (#{end_index}) comes before \
+         its start `{start}` (#{start_index})"
+    )]
+    ReversedRange {
+        /// The file.
+        path: String,
+        /// The range as given.
+        reference: String,
+        /// The start as given.
+        start: String,
+        /// The start's 0-based column index.
+        start_index: usize,
+        /// The end as given.
+        end: String,
+        /// The end's 0-based column index.
+        end_index: usize,
+    },
+    /// A problem on one line of the file: a header naming a column twice,
+    /// an empty label, text that is not valid UTF-8.
+    #[error("{path}:{line}: {message}")]
+    AtLine {
+        /// The file.
+        path: String,
+        /// 1-based line number (the header is line 1).
+        line: u64,
+        /// What is wrong.
+        message: String,
     },
     /// The file is malformed in another way (e.g. no header, no rows).
     #[error("{path}: {message}")]
@@ -72,8 +120,8 @@ pub struct Table {
 }
 
 /// Columns chosen by a comma-separated list of names, 0-based indices
-/// and inclusive index ranges (`a..b` or `a-b`); a name that matches a
-/// header wins over reading it as an index.
+/// and inclusive ranges (`a..b` or `a-b`); a name that matches a header
+/// wins over reading it as an index (see [`Table::columns`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ColumnSelection(pub String);
 
@@ -89,36 +137,50 @@ impl Table {
     }
 
     /// Reads CSV text from any reader; `source` names it in errors.
-    pub fn from_reader<R: std::io::Read>(reader: R, source: impl Into<String>) -> Result<Self, DataError> {
+    pub fn from_reader<R: std::io::Read>(mut reader: R, source: impl Into<String>) -> Result<Self, DataError> {
         let source = source.into();
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).map_err(|e| DataError::Io {
+            path: source.clone(),
+            message: e.to_string(),
+        })?;
+        let mut index = LineIndex::new(&bytes);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(reader);
-        let headers: Vec<String> = rdr
-            .headers()
-            .map_err(|e| DataError::Malformed {
-                path: source.clone(),
-                message: e.to_string(),
-            })?
-            .iter()
-            .map(str::to_string)
-            .collect();
+            .from_reader(bytes.as_slice());
+        let header = rdr.headers().map_err(|e| csv_error(&source, e, None, &mut index))?;
+        let header_line = header.position().map_or(1, |p| index.line_of(p));
+        let headers: Vec<String> = header.iter().map(str::to_string).collect();
         if headers.is_empty() || headers.iter().all(String::is_empty) {
             return Err(DataError::Malformed {
                 path: source,
                 message: "no header row".into(),
             });
         }
+        let mut seen = std::collections::HashMap::new();
+        for (i, h) in headers.iter().enumerate() {
+            // Unnamed columns cannot be selected by name, so they may repeat.
+            if h.is_empty() {
+                continue;
+            }
+            if let Some(first) = seen.insert(h.as_str(), i) {
+                return Err(DataError::AtLine {
+                    path: source,
+                    line: header_line,
+                    message: format!(
+                        "the header names column `{h}` twice, as columns #{first} and #{i}; \
+                         column names must be unique"
+                    ),
+                });
+            }
+        }
         let mut rows = Vec::new();
         let mut lines = Vec::new();
         for rec in rdr.records() {
-            let rec = rec.map_err(|e| DataError::Malformed {
-                path: source.clone(),
-                message: e.to_string(),
-            })?;
-            let line = rec.position().map_or(0, |p| p.line());
+            let rec = rec.map_err(|e| csv_error(&source, e, Some(&headers), &mut index))?;
+            let line = rec.position().map_or(0, |p| index.line_of(p));
             if rec.len() == 1 && rec.get(0) == Some("") {
                 continue; // blank line
             }
@@ -157,6 +219,11 @@ impl Table {
         &self.headers
     }
 
+    /// The file line (1-based; the header is line 1) of each data row.
+    pub fn lines(&self) -> &[u64] {
+        &self.lines
+    }
+
     /// Number of data rows.
     pub fn len(&self) -> usize {
         self.rows.len()
@@ -175,7 +242,9 @@ impl Table {
         }
     }
 
-    /// Resolves one column reference (a name, or a 0-based index).
+    /// Resolves one column reference: a header name or, if no header has
+    /// that name, a 0-based index. Names come first: with the header
+    /// `2,0,1`, the reference `0` is the column *named* "0" (index 1).
     pub fn column(&self, reference: &str) -> Result<usize, DataError> {
         let r = reference.trim();
         if let Some(i) = self.headers.iter().position(|h| h == r) {
@@ -188,6 +257,15 @@ impl Table {
     }
 
     /// Resolves a selection into column indices, in the order given.
+    ///
+    /// Items are separated by commas; each is a column reference or an
+    /// inclusive range `start..end` or `start-end` whose ends are column
+    /// references. A reference is first looked up as a header name and
+    /// only then read as a 0-based index, so when the header names are
+    /// themselves numbers the names win: with the header `2,0,1`, `0` is
+    /// the column named "0" (index 1) and `2..1` is indices 0 to 2.
+    /// An item that is a header name in full (`x-1`) is that column, not
+    /// a range. A range whose end comes before its start is an error.
     pub fn columns(&self, selection: &ColumnSelection) -> Result<Vec<usize>, DataError> {
         let mut out = Vec::new();
         for item in selection.0.split(',').map(str::trim).filter(|s| !s.is_empty()) {
@@ -197,10 +275,17 @@ impl Table {
             }
             let range = item.split_once("..").or_else(|| item.split_once('-'));
             match range {
-                Some((a, b)) => {
-                    let (a, b) = (self.column(a)?, self.column(b)?);
+                Some((start, end)) => {
+                    let (a, b) = (self.column(start)?, self.column(end)?);
                     if a > b {
-                        return Err(self.no_such(item));
+                        return Err(DataError::ReversedRange {
+                            path: self.source.clone(),
+                            reference: item.to_string(),
+                            start: start.trim().to_string(),
+                            start_index: a,
+                            end: end.trim().to_string(),
+                            end_index: b,
+                        });
                     }
                     out.extend(a..=b);
                 }
@@ -229,6 +314,14 @@ impl Table {
                         }
                         match cell.parse::<f64>() {
                             Ok(v) if v.is_finite() => Ok(v),
+                            // `parse` rounds a too-large magnitude to ±inf.
+                            Ok(_) if !spells_inf_or_nan(cell) => Err(DataError::OutOfRange {
+                                path: self.source.clone(),
+                                line,
+                                column: self.headers[c].clone(),
+                                index: c,
+                                cell: cell.to_string(),
+                            }),
                             _ => Err(DataError::NotNumeric {
                                 path: self.source.clone(),
                                 line,
@@ -248,12 +341,10 @@ impl Table {
     pub fn labels(&self, column: usize) -> Result<(Vec<usize>, Vec<String>), DataError> {
         let mut names: Vec<String> = self.rows.iter().map(|r| r[column].clone()).collect();
         if let Some(pos) = names.iter().position(String::is_empty) {
-            return Err(DataError::Malformed {
+            return Err(DataError::AtLine {
                 path: self.source.clone(),
-                message: format!(
-                    "line {}: label column `{}` is empty",
-                    self.lines[pos], self.headers[column]
-                ),
+                line: self.lines[pos],
+                message: format!("label column `{}` (#{column}) is empty", self.headers[column]),
             });
         }
         names.sort();
@@ -270,6 +361,80 @@ impl Table {
     pub fn names(&self, columns: &[usize]) -> Vec<String> {
         columns.iter().map(|&c| self.headers[c].clone()).collect()
     }
+}
+
+/// File line numbers of records, from their byte offsets.
+///
+/// The csv crate's record position is where the reader resumed, i.e. just
+/// after the previous record: its line is wrong for a record that follows
+/// blank lines (which the reader skips). This finds the record's first
+/// byte and counts the line ends before it (`\n`, `\r\n` or a lone `\r`,
+/// the terminators the reader accepts).
+struct LineIndex<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    line: u64,
+}
+
+impl<'a> LineIndex<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        LineIndex { bytes, at: 0, line: 1 }
+    }
+
+    /// The 1-based line on which the record at `pos` starts. Records are
+    /// asked for in file order, so the scan is linear overall.
+    fn line_of(&mut self, pos: &csv::Position) -> u64 {
+        let b = self.bytes;
+        let mut start = usize::try_from(pos.byte()).map_or(b.len(), |s| s.min(b.len()));
+        while start < b.len() && matches!(b[start], b'\r' | b'\n') {
+            start += 1;
+        }
+        if start < self.at {
+            (self.at, self.line) = (0, 1);
+        }
+        for i in self.at..start {
+            if b[i] == b'\n' || (b[i] == b'\r' && b.get(i + 1) != Some(&b'\n')) {
+                self.line += 1;
+            }
+        }
+        self.at = start;
+        self.line
+    }
+}
+
+/// A CSV parse error as a [`DataError`] naming the file line; `headers`
+/// names the columns once the header has been read.
+fn csv_error(source: &str, e: csv::Error, headers: Option<&[String]>, index: &mut LineIndex) -> DataError {
+    let path = source.to_string();
+    match (e.kind(), e.position()) {
+        (csv::ErrorKind::Utf8 { err, .. }, Some(pos)) => {
+            let i = err.field();
+            let message = match headers.and_then(|h| h.get(i)) {
+                Some(name) => format!("column `{name}` (#{i}) is not valid UTF-8"),
+                None => format!("header cell #{i} is not valid UTF-8"),
+            };
+            DataError::AtLine {
+                path,
+                line: index.line_of(pos),
+                message,
+            }
+        }
+        (csv::ErrorKind::Io(io), _) => DataError::Io {
+            path,
+            message: io.to_string(),
+        },
+        _ => DataError::Malformed {
+            path,
+            message: e.to_string(),
+        },
+    }
+}
+
+/// Whether a cell spells infinity or NaN explicitly (`inf`, `-Infinity`,
+/// `NAN`…), rather than being a finite-looking number too large for f64.
+fn spells_inf_or_nan(cell: &str) -> bool {
+    let t = cell.strip_prefix(['+', '-']).unwrap_or(cell).to_ascii_lowercase();
+    matches!(t.as_str(), "inf" | "infinity" | "nan")
 }
 
 #[cfg(test)]
@@ -320,6 +485,141 @@ mod tests {
         let e = tb.columns(&ColumnSelection("gamma".into())).unwrap_err().to_string();
         assert!(e.contains("gamma") && e.contains("alpha, beta"), "{e}");
         assert!(tb.column("7").is_err());
+    }
+
+    #[test]
+    fn repeated_header_names_are_errors_naming_both_columns() {
+        let e = t("a,a,b\n1,2,3\n").unwrap_err();
+        assert!(matches!(e, DataError::AtLine { line: 1, .. }), "{e:?}");
+        let e = e.to_string();
+        assert!(
+            e.starts_with("test.csv:1:") && e.contains("`a`") && e.contains("#0") && e.contains("#1"),
+            "{e}"
+        );
+        // Trimmed names are compared; the first repeat is reported.
+        let e = t("x, y ,z,y,x\n1,2,3,4,5\n").unwrap_err().to_string();
+        assert!(e.contains("`y`") && e.contains("#1") && e.contains("#3"), "{e}");
+        // Unnamed columns cannot be selected by name and may repeat.
+        assert!(t("a,,\n1,2,3\n").is_ok());
+    }
+
+    #[test]
+    fn reversed_ranges_name_both_ends() {
+        let tb = t("O1a,O2a,O9a,k\n1,2,3,4\n").unwrap();
+        let e = tb.columns(&ColumnSelection("O9a..O1a".into())).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                DataError::ReversedRange {
+                    start_index: 2,
+                    end_index: 0,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let e = e.to_string();
+        assert!(
+            e.contains("test.csv") && e.contains("`O9a`") && e.contains("`O1a`") && e.contains("before its start"),
+            "{e}"
+        );
+        assert!(!e.contains("no column"), "{e}");
+        let e = tb.columns(&ColumnSelection("k, 3-1".into())).unwrap_err().to_string();
+        assert!(
+            e.contains("`3-1`") && e.contains("end `1` (#1)") && e.contains("start `3` (#3)"),
+            "{e}"
+        );
+        // A one-column range is fine; an unknown end is still "no column".
+        assert_eq!(tb.columns(&ColumnSelection("O2a..O2a".into())).unwrap(), vec![1]);
+        let e = tb.columns(&ColumnSelection("O1a..O7a".into())).unwrap_err().to_string();
+        assert!(e.contains("no column `O7a`"), "{e}");
+    }
+
+    #[test]
+    fn header_names_win_over_indices() {
+        let tb = t("2,0,1\n10,20,30\n").unwrap();
+        let sel = |s: &str| tb.columns(&ColumnSelection(s.into())).unwrap();
+        assert_eq!(tb.column("0").unwrap(), 1);
+        assert_eq!(sel("0"), vec![1]);
+        assert_eq!(sel("2,1"), vec![0, 2]);
+        assert_eq!(sel("2..1"), vec![0, 1, 2]);
+        assert_eq!(sel("0-1"), vec![1, 2]);
+        // A header name containing `-` is that column, not a range.
+        let tb = t("x-1,x-2\n1,2\n").unwrap();
+        assert_eq!(tb.columns(&ColumnSelection("x-2".into())).unwrap(), vec![1]);
+        assert_eq!(tb.columns(&ColumnSelection("x-1..x-2".into())).unwrap(), vec![0, 1]);
+    }
+
+    #[test]
+    fn numbers_beyond_f64_are_out_of_range_not_unreadable() {
+        let tb = t("a,b\n1,2\n3,1e400\n-1e999,4\n").unwrap();
+        let e = tb.numeric(&[0, 1]).unwrap_err();
+        assert!(matches!(e, DataError::OutOfRange { line: 3, index: 1, .. }), "{e:?}");
+        let e = e.to_string();
+        assert!(
+            e.starts_with("test.csv:3:") && e.contains("`b` (#1)") && e.contains("`1e400`"),
+            "{e}"
+        );
+        assert!(
+            e.contains("out of range for a 64-bit float") && !e.contains("cannot read"),
+            "{e}"
+        );
+        let e = tb.numeric(&[0]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("test.csv:4:") && e.contains("`-1e999`") && e.contains("out of range"),
+            "{e}"
+        );
+        // Explicit infinities and other NaN spellings stay unreadable; a
+        // tiny magnitude underflows to zero, which is a number.
+        for cell in ["inf", "-Infinity", "+INF", "NAN"] {
+            let tb = t(&format!("a\n{cell}\n")).unwrap();
+            let e = tb.numeric(&[0]).unwrap_err();
+            assert!(matches!(e, DataError::NotNumeric { line: 2, .. }), "{cell}: {e:?}");
+        }
+        assert_eq!(t("a\n1e-400\n").unwrap().numeric(&[0]).unwrap(), vec![vec![0.0]]);
+    }
+
+    #[test]
+    fn errors_use_file_lines_past_blank_lines_and_quoted_newlines() {
+        // Line 1 header, 2 blank, 3 data, 4-5 one quoted record, 6 blank, 7 bad.
+        let text = "a,b,c\n\n1,2,x\n3,\"multi\nline\",y\n\n5,oops,z\n8,9\n";
+        let tb = t(&text[..text.rfind("8,9").unwrap()]).unwrap();
+        assert_eq!(tb.lines(), &[3, 4, 7]);
+        let e = tb.numeric(&[0, 1]).unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:4:"), "{e}");
+        assert_eq!(tb.numeric(&[0]).unwrap().len(), 3); // column a is numeric throughout
+        let e = t(text).unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:8:"), "{e}");
+        // CRLF and lone-CR line ends count the same; a whitespace-only
+        // line is blank too.
+        let e = t("a,b\r\n1,2\r\n\r\n3\r\n").unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:4:"), "{e}");
+        let e = t("a,b\r1,2\r\r3\r").unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:4:"), "{e}");
+        assert_eq!(t("a,b\n  \n1,2\n").unwrap().lines(), &[3]);
+        // Blank lines before the header move it down too.
+        let e = t("\n\na,a\n1,2\n").unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:3:"), "{e}");
+        // An empty label names its file line and column.
+        let tb = t("f,k\n1,x\n\n2,\n").unwrap();
+        let e = tb.labels(1).unwrap_err().to_string();
+        assert!(e.starts_with("test.csv:4:") && e.contains("`k` (#1)"), "{e}");
+    }
+
+    #[test]
+    fn invalid_utf8_names_the_file_line() {
+        let r = |b: &[u8]| Table::from_reader(b, "test.csv").unwrap_err().to_string();
+        let e = r(b"a,b\n1,2\n3,\xff\n");
+        assert!(
+            e.starts_with("test.csv:3:") && e.contains("`b` (#1)") && e.contains("UTF-8"),
+            "{e}"
+        );
+        assert!(!e.contains("record"), "{e}");
+        let e = r(b"a,\xff\n1,2\n");
+        assert!(
+            e.starts_with("test.csv:1:") && e.contains("#1") && e.contains("UTF-8"),
+            "{e}"
+        );
     }
 
     #[test]
