@@ -53,9 +53,15 @@ fn perceive_reads_pushed_trials_of_both_rigs() {
     let dir = scratch("perceive");
     push(&dir, "scenes/katana.toml", "pepsi_can", "trials/katana-can");
     push(&dir, "scenes/kuka.toml", "biscuit_box", "trials/kuka-box");
+    // A stale failures.csv of an earlier run is replaced.
+    std::fs::create_dir_all(dir.join("perceived")).unwrap();
+    std::fs::write(dir.join("perceived/failures.csv"), "trial,error\nold,stale\n").unwrap();
     let o = afford(&dir, &["perceive", "--frames", "trials", "--out", "perceived"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("2 trial(s) perceived, 0 failed"), "{}", stdout(&o));
+    // failures.csv exists with its header even when no trial failed.
+    let failures = std::fs::read_to_string(dir.join("perceived/failures.csv")).unwrap();
+    assert_eq!(failures, "trial,error\n");
 
     for (trial, rig, first_object, first_effect, n) in [
         ("katana-can", "katana", "O1a", "E1a", 2 + 9 + 36 + 9 + 3),
@@ -70,6 +76,7 @@ fn perceive_reads_pushed_trials_of_both_rigs() {
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
         assert_eq!(row[0], trial);
         assert_eq!(row.len(), n);
+        assert_eq!(lines.next(), None, "{trial}: one row");
         let out = dir.join("perceived").join(trial);
         for f in ["mask_before.png", "object_before.ply", "trajectory.csv"] {
             assert!(out.join(f).exists(), "{trial}: {f}");
@@ -105,16 +112,102 @@ fn perceive_reads_pushed_trials_of_both_rigs() {
             "{trial}: contact {contact} vs {true_frame}"
         );
     }
+
+    // The same trial folders reached again — the same folder twice (spelt
+    // differently) and a trial inside it — are perceived once each, in the
+    // order first given, with a note per repeat.
+    let o = afford(
+        &dir,
+        &[
+            "perceive",
+            "--frames",
+            "trials",
+            "--frames",
+            "./trials/",
+            "--frames",
+            "trials/katana-can",
+            "--out",
+            "again",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 trial(s) perceived, 0 failed"), "{}", stdout(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("note: --frames ./trials/ is the same folder as --frames trials; perceived once"),
+        "{err}"
+    );
+    let can = Path::new("trials").join("katana-can");
+    assert!(
+        err.contains(&format!(
+            "note: trial folder trials/katana-can is the same folder as {}; perceived once",
+            can.display()
+        )),
+        "{err}"
+    );
+    for rig in ["katana", "kuka"] {
+        let again = std::fs::read_to_string(dir.join(format!("again/features-{rig}.csv"))).unwrap();
+        let first = std::fs::read_to_string(dir.join(format!("perceived/features-{rig}.csv"))).unwrap();
+        assert_eq!(again, first, "{rig}: the same one row");
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.join("again/failures.csv")).unwrap(),
+        "trial,error\n"
+    );
+}
+
+#[test]
+fn perceive_refuses_two_trial_folders_with_one_name() {
+    let dir = scratch("perceive-clash");
+    for d in ["a/can", "b/can", "b/box"] {
+        std::fs::create_dir_all(dir.join(d).join("sensors")).unwrap();
+    }
+    // An earlier run's results, which a refused run must leave alone.
+    std::fs::create_dir_all(dir.join("p")).unwrap();
+    std::fs::write(dir.join("p/features-katana.csv"), "trial,contact_frame\nold,1\n").unwrap();
+    let o = afford(&dir, &["perceive", "--frames", "a", "--frames", "b", "--out", "p"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    let (a, b) = (Path::new("a").join("can"), Path::new("b").join("can"));
+    assert!(err.contains(&format!("can: {}, {}", a.display(), b.display())), "{err}");
+    assert!(!err.contains("box"), "only the clash is named: {err}");
+    // Refused before any work: nothing perceived, nothing written.
+    assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    assert!(!dir.join("p/failures.csv").exists());
+    assert!(!dir.join("p/can").exists());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("p/features-katana.csv")).unwrap(),
+        "trial,contact_frame\nold,1\n"
+    );
+    // The same with trial folders given directly.
+    let o = afford(
+        &dir,
+        &["perceive", "--frames", "a/can", "--frames", "b/can", "--out", "q"],
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("can: a/can, b/can"), "{}", stderr(&o));
+    assert!(!dir.join("q").exists());
 }
 
 #[test]
 fn perceive_reports_failures_per_trial() {
     let dir = scratch("perceive-errors");
     std::fs::create_dir_all(dir.join("broken/sensors/cameras")).unwrap();
-    let o = afford(&dir, &["perceive", "--frames", "broken", "--out", "p"]);
+    // Given twice, the trial is tried, and fails, once.
+    let o = afford(
+        &dir,
+        &["perceive", "--frames", "broken", "--frames", "broken", "--out", "p"],
+    );
     assert!(!o.status.success());
+    assert!(stdout(&o).contains("0 trial(s) perceived, 1 failed"), "{}", stdout(&o));
+    assert!(
+        stderr(&o).contains("note: --frames broken is the same folder as --frames broken"),
+        "{}",
+        stderr(&o)
+    );
     let failures = std::fs::read_to_string(dir.join("p/failures.csv")).unwrap();
     assert!(failures.starts_with("trial,error\nbroken,"), "{failures}");
+    assert_eq!(failures.lines().count(), 2, "{failures}");
     assert!(failures.contains("before"), "{failures}");
     let o = afford(&dir, &["perceive", "--frames", "nowhere"]);
     assert!(!o.status.success());

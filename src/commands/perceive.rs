@@ -1,6 +1,7 @@
 //! `afford perceive`: object and effect features from recorded push trials
 //! (Sec. 6.2), from sensor data only.
 
+use std::collections::{BTreeMap, HashMap};
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -16,11 +17,18 @@ use super::CliError;
 pub struct PerceiveArgs {
     /// A trial folder written by `afford push` (or recorded by a real rig in
     /// the same layout, crates/sim/README.md), or a folder of such trial
-    /// folders. Repeatable.
+    /// folders. Repeatable. A trial is named after its folder: the name is its
+    /// row's `trial` and its output folder. A folder reached more than once
+    /// (the same path twice, a trial and its parent, a symlink) is perceived
+    /// once, with a note on stderr; two different folders with the same name
+    /// are an error, naming both, before any trial is perceived or any output
+    /// written.
     #[arg(long, required = true)]
     pub frames: Vec<PathBuf>,
     /// Output folder: features-katana.csv / features-kuka.csv (one row per
-    /// trial), failures.csv, and per trial its masks (PNG), segmented clouds
+    /// perceived trial of that rig), failures.csv (header `trial,error`, then
+    /// one row per trial that could not be perceived; written even when none
+    /// failed), and per trial a folder with its masks (PNG), segmented clouds
     /// (PLY) and tracked trajectory (CSV).
     #[arg(long, default_value = "out/perceive")]
     pub out: PathBuf,
@@ -36,35 +44,109 @@ fn write_err(path: &Path, e: impl std::fmt::Display) -> CliError {
     }
 }
 
-/// The trial folders named by `--frames`: each folder itself if it is a
-/// trial, otherwise its sub-folders that are, sorted.
-fn trial_folders(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
-    let mut out = Vec::new();
-    for d in dirs {
-        if d.join("sensors").is_dir() {
-            out.push(d.clone());
-            continue;
-        }
-        let entries = std::fs::read_dir(d).map_err(|e| CliError::Usage(format!("--frames {}: {e}", d.display())))?;
-        let mut found: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join("sensors").is_dir())
-            .collect();
-        if found.is_empty() {
-            return Err(CliError::Usage(format!(
-                "--frames {}: neither a trial folder (with sensors/) nor a folder of trial folders",
-                d.display()
-            )));
-        }
-        found.sort();
-        out.extend(found);
-    }
-    Ok(out)
+/// One trial to perceive.
+#[derive(Debug)]
+struct Trial {
+    /// Its folder, as reached from `--frames`.
+    dir: PathBuf,
+    /// Its folder's name: the `trial` of its row and the name of its output folder.
+    name: String,
 }
 
-fn trial_name(dir: &Path) -> String {
+fn is_trial(dir: &Path) -> bool {
+    dir.join("sensors").is_dir()
+}
+
+fn canonical(dir: &Path) -> Result<PathBuf, CliError> {
+    std::fs::canonicalize(dir).map_err(|e| CliError::Usage(format!("--frames {}: {e}", dir.display())))
+}
+
+/// A trial's name: the last component of its folder as given, or of the
+/// folder it resolves to when given as `.` or `..`.
+fn trial_name(dir: &Path, canonical: &Path) -> String {
     dir.file_name()
-        .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+        .or_else(|| canonical.file_name())
+        .map_or_else(|| canonical.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The trial folders named by `--frames`: each folder itself if it is a
+/// trial, otherwise its sub-folders that are, sorted; in the order given.
+///
+/// A folder reached twice (by the same `--frames` twice, through a trial
+/// and its parent, or through a symlink: the same canonical path) is kept
+/// once, at its first place, with a note on stderr. Two different folders
+/// with the same name would write rows that cannot be told apart into one
+/// output folder: that is an error naming them, before any work starts.
+fn trial_folders(dirs: &[PathBuf]) -> Result<Vec<Trial>, CliError> {
+    let mut args_seen: HashMap<PathBuf, &Path> = HashMap::new();
+    let mut seen: HashMap<PathBuf, PathBuf> = HashMap::new();
+    let mut trials: Vec<Trial> = Vec::new();
+    for d in dirs {
+        let canonical_d = canonical(d)?;
+        if let Some(first) = args_seen.get(&canonical_d) {
+            eprintln!(
+                "note: --frames {} is the same folder as --frames {}; perceived once",
+                d.display(),
+                first.display()
+            );
+            continue;
+        }
+        args_seen.insert(canonical_d, d);
+        let found = if is_trial(d) {
+            vec![d.clone()]
+        } else {
+            let entries =
+                std::fs::read_dir(d).map_err(|e| CliError::Usage(format!("--frames {}: {e}", d.display())))?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| is_trial(p))
+                .collect();
+            if found.is_empty() {
+                return Err(CliError::Usage(format!(
+                    "--frames {}: neither a trial folder (with sensors/) nor a folder of trial folders",
+                    d.display()
+                )));
+            }
+            found.sort();
+            found
+        };
+        for dir in found {
+            let c = canonical(&dir)?;
+            if let Some(first) = seen.get(&c) {
+                eprintln!(
+                    "note: trial folder {} is the same folder as {}; perceived once",
+                    dir.display(),
+                    first.display()
+                );
+                continue;
+            }
+            seen.insert(c.clone(), dir.clone());
+            trials.push(Trial {
+                name: trial_name(&dir, &c),
+                dir,
+            });
+        }
+    }
+    let mut by_name: BTreeMap<&str, Vec<&Path>> = BTreeMap::new();
+    for t in &trials {
+        by_name.entry(&t.name).or_default().push(&t.dir);
+    }
+    let clashes: Vec<String> = by_name
+        .iter()
+        .filter(|(_, dirs)| dirs.len() > 1)
+        .map(|(name, dirs)| {
+            let dirs: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+            format!("  {name}: {}", dirs.join(", "))
+        })
+        .collect();
+    if !clashes.is_empty() {
+        return Err(CliError::Usage(format!(
+            "--frames: different trial folders have the same name, and a trial's name is its row's \
+             `trial` and its output folder:\n{}\nrename them, or perceive them into separate --out folders",
+            clashes.join("\n")
+        )));
+    }
+    Ok(trials)
 }
 
 /// Appends one row to `path`, writing `header` first if the file is new.
@@ -126,29 +208,35 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
+/// The header row of failures.csv.
+const FAILURES_HEADER: &str = "trial,error";
+
 /// Runs `afford perceive`.
 pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
     let trials = trial_folders(&a.frames)?;
     std::fs::create_dir_all(&a.out).map_err(|e| write_err(&a.out, e))?;
     // The row files are appended trial by trial (an interrupted run keeps
-    // what it perceived); a new run starts them afresh.
-    for f in ["features-katana.csv", "features-kuka.csv", "failures.csv"] {
+    // what it perceived); a new run starts them afresh. failures.csv is
+    // written now, header only, so that it exists after every run that gets
+    // this far, whether or not a trial fails.
+    for f in ["features-katana.csv", "features-kuka.csv"] {
         let p = a.out.join(f);
         if p.exists() {
             std::fs::remove_file(&p).map_err(|e| write_err(&p, e))?;
         }
     }
+    let failures = a.out.join("failures.csv");
+    std::fs::write(&failures, format!("{FAILURES_HEADER}\n")).map_err(|e| write_err(&failures, e))?;
     let mut params = PerceiveParams::default();
     params.katana_segmentation.ransac.seed = a.seed;
     params.kuka_segmentation.ransac.seed = a.seed;
     params.colour_tracking.particle.seed = a.seed;
     let (mut ok, mut failed) = (0usize, 0usize);
-    for dir in &trials {
-        let name = trial_name(dir);
+    for Trial { dir, name } in &trials {
         let result = TrialFolder::open(dir).and_then(|f| perceive_trial(&f, &params));
         match result {
             Ok(p) => {
-                write_trial_outputs(&a.out.join(&name), &p)?;
+                write_trial_outputs(&a.out.join(name), &p)?;
                 let rig = match p.rig {
                     Rig::Katana => "katana",
                     Rig::Kuka => "kuka",
@@ -168,7 +256,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
                     .chain(p.effect_features.values())
                     .map(|&v| fmt_value(v))
                     .collect();
-                let row = format!("{},{},{}", csv_field(&name), p.contact_frame, values.join(","));
+                let row = format!("{},{},{}", csv_field(name), p.contact_frame, values.join(","));
                 append_row(&a.out.join(format!("features-{rig}.csv")), &header, &row)?;
                 println!(
                     "{name}: {rig}, {} object and {} effect features, contact at frame {}, {} object points",
@@ -181,9 +269,9 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
             }
             Err(e) => {
                 append_row(
-                    &a.out.join("failures.csv"),
-                    "trial,error",
-                    &format!("{},{}", csv_field(&name), csv_field(&e.to_string())),
+                    &failures,
+                    FAILURES_HEADER,
+                    &format!("{},{}", csv_field(name), csv_field(&e.to_string())),
                 )?;
                 eprintln!("{name}: {e}");
                 failed += 1;
@@ -195,7 +283,10 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
         a.out.display()
     );
     if ok == 0 {
-        return Err(CliError::Usage("no trial could be perceived (see failures.csv)".into()));
+        return Err(CliError::Usage(format!(
+            "no trial could be perceived (see {})",
+            failures.display()
+        )));
     }
     Ok(())
 }
