@@ -17,6 +17,8 @@ pub struct ViewData {
     pub labels: Option<Vec<usize>>,
     pub label_names: Vec<String>,
     pub source: String,
+    /// The file line (header = line 1) of each row; empty for generated data.
+    pub lines: Vec<u64>,
 }
 
 /// Where the data comes from and which columns form each view.
@@ -30,10 +32,13 @@ pub struct DataArgs {
     /// ranges such as `x1..x13` or `0-12`, comma-separated.
     #[arg(long)]
     pub input: Option<String>,
-    /// Output-view (effect) columns, as for --input.
+    /// Output-view (effect) columns, as for --input (for `predict`, read
+    /// only to score the predictions against --label).
     #[arg(long)]
     pub output: Option<String>,
-    /// Ground-truth label column, used only for scoring, never for training.
+    /// Ground-truth label column, used only for scoring, never for training
+    /// (`predict` prints class discovery and prediction on the rows and adds
+    /// the label to its CSV; it needs --output too).
     #[arg(long)]
     pub label: Option<String>,
 }
@@ -48,6 +53,18 @@ fn generated(seed: u64) -> ViewData {
         labels: Some(d.labels),
         label_names: vec!["1".into(), "2".into(), "3".into()],
         source: format!("three-class dual-view data (Sec. 7.2.1.1), seed {seed}"),
+        lines: Vec::new(),
+    }
+}
+
+impl ViewData {
+    /// Where row `i` is, for messages: `file:line` for a CSV, the pair's
+    /// 1-based number for generated data.
+    pub fn at(&self, i: usize) -> String {
+        match self.lines.get(i) {
+            Some(line) => format!("{}:{line}", self.source),
+            None => format!("{}: pair {}", self.source, i + 1),
+        }
     }
 }
 
@@ -96,6 +113,7 @@ impl DataArgs {
             labels,
             label_names,
             source: path.display().to_string(),
+            lines: table.lines().to_vec(),
         })
     }
 }

@@ -75,6 +75,129 @@ fn learn_and_predict_from_a_users_csv() {
 }
 
 #[test]
+fn predict_scores_against_a_label_column() {
+    let dir = scratch("predict-score");
+    write_three_class_csv(&dir.join("pushes.csv"), 5);
+    let views = ["--input", "x1..x13", "--output", "y1..y13"];
+    let mut learn = vec![
+        "learn",
+        "--data",
+        "pushes.csv",
+        "--label",
+        "kind",
+        "--epochs",
+        "4",
+        "--save",
+        "m.json",
+    ];
+    learn.extend(views);
+    let o = afford(&dir, &learn);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut predict = vec![
+        "predict",
+        "--model",
+        "m.json",
+        "--data",
+        "pushes.csv",
+        "--label",
+        "kind",
+        "--out",
+        "p.csv",
+    ];
+    predict.extend(views);
+    let p = afford(&dir, &predict);
+    assert!(p.status.success(), "{}", stderr(&p));
+    let e = stderr(&p);
+    assert!(
+        e.contains("class discovery") && e.contains("class prediction") && e.contains("99 rows"),
+        "{e}"
+    );
+    let csv = std::fs::read_to_string(dir.join("p.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().ends_with(",label"), "{csv}");
+    assert!(lines.all(|l| ["rolls", "slides", "topples"]
+        .iter()
+        .any(|k| l.ends_with(&format!(",{k}")))));
+    // --label without --output, or --output without --label, is an error
+    let o = afford(
+        &dir,
+        &[
+            "predict",
+            "--model",
+            "m.json",
+            "--data",
+            "pushes.csv",
+            "--label",
+            "kind",
+        ],
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("needs --output"),
+        "{}",
+        stderr(&o)
+    );
+    let o = afford(
+        &dir,
+        &[
+            "predict",
+            "--model",
+            "m.json",
+            "--data",
+            "pushes.csv",
+            "--output",
+            "y1..y13",
+        ],
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("give both or neither"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn learn_defaults_to_the_long_regime_in_samples() {
+    let dir = scratch("epochs");
+    // two draws of the three-class set: 198 pairs, 66 per class, 7 of each held out
+    write_three_class_csv(&dir.join("a.csv"), 1);
+    write_three_class_csv(&dir.join("b.csv"), 2);
+    let a = std::fs::read_to_string(dir.join("a.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.join("b.csv")).unwrap();
+    std::fs::write(dir.join("two.csv"), a + b.split_once('\n').unwrap().1).unwrap();
+    let o = afford(
+        &dir,
+        &[
+            "learn", "--data", "two.csv", "--input", "x1..x13", "--output", "y1..y13", "--label", "kind",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // ⌈9,900 / 177⌉ = 56 epochs
+    assert!(
+        stdout(&o).contains("177 training and 21 held-out pairs, 56 epochs (9912 samples)"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    let dir = scratch("pipe");
+    for args in [&["learn", "--epochs", "1"][..], &["predict"][..]] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_afford"))
+            .args(args)
+            .current_dir(&*dir)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away before anything is printed
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{args:?}: {:?} {}", o.status, stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}
+
+#[test]
 fn malformed_csv_names_line_and_column() {
     let dir = scratch("bad");
     std::fs::write(dir.join("ragged.csv"), "a,b,c\n1,2,3\n4,5\n").unwrap();
@@ -110,8 +233,29 @@ fn bad_arguments_are_clear_errors() {
     let o = afford(&dir, &["learn", "--learner", "LVQ7"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("SSLVQ"), "{}", stderr(&o));
-    let o = afford(&dir, &["learn", "--rows", "0"]);
-    assert!(stderr(&o).contains("input.rows"), "{}", stderr(&o));
+    for (flag, value) in [("--rows", "0"), ("--switch", "2"), ("--switch", "0"), ("--epochs", "0")] {
+        let o = afford(&dir, &["learn", flag, value]);
+        assert!(!o.status.success(), "{flag} {value}");
+        assert!(
+            stderr(&o).contains(&format!("{flag} {value}: must be")),
+            "{}",
+            stderr(&o)
+        );
+    }
+    // --save naming a folder: the error names it, and no temporary file is left
+    std::fs::create_dir(dir.join("models")).unwrap();
+    let o = afford(&dir, &["learn", "--epochs", "1", "--save", "models"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("models: is a folder") && !stderr(&o).contains("tmp-save"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("models.tmp-save").exists());
+    // a missing parent folder is made
+    let o = afford(&dir, &["learn", "--epochs", "1", "--save", "runs/one/m.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("runs/one/m.json").exists());
     let o = afford(&dir, &["predict", "--model", "missing.json"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("missing.json"), "{}", stderr(&o));

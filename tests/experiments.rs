@@ -129,6 +129,33 @@ fn cv_on_a_users_csv() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stdout).contains("FC2GLVQ"));
     assert!(dir.join("out/cv/results.json").exists());
+
+    // a small class: 6 samples of `b`, 3 in each 2-fold training fold
+    let mut s = String::from("f1,kind\n");
+    for i in 0..26 {
+        let c = usize::from(i >= 20);
+        s.push_str(&format!("{},{}\n", c as f64 + i as f64 * 0.01, ["a", "b"][c]));
+    }
+    std::fs::write(dir.join("small.csv"), s).unwrap();
+    let cv = |extra: &[&str]| {
+        let mut args = vec!["cv", "--data", "small.csv", "--label", "kind", "--learners", "LVQ1"];
+        args.extend_from_slice(&["--folds", "2", "--trials", "1", "--epochs", "1", "--quiet"]);
+        args.extend_from_slice(extra);
+        afford(&dir, &args)
+    };
+    // 10 prototypes are 5 per class: too many for class-cluster means of 3 samples
+    let o = cv(&["--regimes", "means-1"]);
+    let e = text(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("class `b` has 3 sample(s)") && e.contains("5 prototype(s)"),
+        "{e}"
+    );
+    let o = cv(&["--regimes", "means-1", "--prototypes", "4", "--out", "out/small"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("4 prototypes"), "{}", text(&o.stdout));
+    let o = cv(&["--prototypes", "1"]);
+    let e = text(&o.stderr);
+    assert!(!o.status.success() && e.contains("1 prototype(s) for 2 classes"), "{e}");
 }
 
 #[test]

@@ -73,6 +73,21 @@ fn evaluate_errors_name_the_problem() {
     let o = afford(&dir, &[&base[..], &["kind", "--folds", "50"]].concat());
     assert!(!o.status.success());
     assert!(stderr(&o).contains("50-fold"), "{}", stderr(&o));
+    // each bad value is named by its flag
+    for (flag, value, says) in [
+        ("--switch", "1.5", "must be in (0, 1)"),
+        ("--every", "0", "must be at least 1"),
+        ("--trials", "0", "must be at least 1"),
+        ("--alpha", "0", "must be in (0, 1]"),
+    ] {
+        let o = afford(&dir, &[&base[..], &["kind", flag, value]].concat());
+        assert!(!o.status.success(), "{flag} {value}");
+        assert!(
+            stderr(&o).contains(&format!("{flag} {value}: {says}")),
+            "{}",
+            stderr(&o)
+        );
+    }
 }
 
 #[test]

@@ -9,7 +9,8 @@ use afford_experiments::reproduce::{self, Options};
 use afford_experiments::Dataset;
 use afford_learner::lvq::GlvqGradient;
 
-use super::reproduce::{command_line, emit, parse_glvq_gradient, progress_bar, set_threads};
+use super::emit;
+use super::reproduce::{command_line, parse_glvq_gradient, progress_bar, set_threads};
 use super::CliError;
 
 /// Arguments of `afford cv`.
@@ -30,6 +31,10 @@ pub struct CvArgs {
     /// Folds of the stratified cross-validation.
     #[arg(long, default_value_t = 10)]
     pub folds: usize,
+    /// Prototypes per learner, shared among the classes as evenly as
+    /// possible (the thesis's 10; at least one per class).
+    #[arg(long, default_value_t = 10)]
+    pub prototypes: usize,
     /// Trials instead of the regimes' (20 or 5).
     #[arg(long)]
     pub trials: Option<usize>,
@@ -70,17 +75,19 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
         command: command_line(),
     };
     let pb = progress_bar(a.quiet);
-    let report = reproduce::cross_validate(&data, a.folds, &opts, &pb)?;
+    let report = reproduce::cross_validate(&data, a.folds, a.prototypes, &opts, &pb)?;
     pb.finish_and_clear();
     emit(&format!(
-        "{}: {} samples × {} features, {} classes; {}-fold cross-validation, mean ± s.d. accuracy in percent\n{}wrote {}\n",
+        "{}: {} samples × {} features, {} classes; {}-fold cross-validation, {} prototypes, \
+         mean ± s.d. accuracy in percent\n{}wrote {}\n",
         data.name,
         data.len(),
         data.dim(),
         data.classes(),
         a.folds,
+        a.prototypes,
         reproduce::render_7_2(&report),
-        opts.out.join("results.{csv,json}").display()
+        opts.out.join("{results.csv,results.json,table.txt,table.md}").display()
     ));
     Ok(())
 }

@@ -9,8 +9,9 @@ use afford_experiments::online::{
     OnlineResult, Preset, Rates,
 };
 
-use super::reproduce::{command_line, emit, parse_glvq_gradient, progress_bar, set_threads, ReproduceArgs, Which};
+use super::reproduce::{command_line, parse_glvq_gradient, progress_bar, set_threads, ReproduceArgs, Which};
 use super::CliError;
+use super::{check_switch, emit};
 use afford_learner::lvq::GlvqGradient;
 
 /// Arguments of `afford evaluate`.
@@ -99,6 +100,21 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
     if a.folds < 2 {
         return Err(CliError::Usage(format!("--folds {}: needs at least 2", a.folds)));
     }
+    for (flag, v) in [
+        ("--trials", a.trials as u64),
+        ("--epochs", a.epochs as u64),
+        ("--every", a.every.unwrap_or(1)),
+    ] {
+        if v == 0 {
+            return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
+        }
+    }
+    check_switch(a.switch)?;
+    if let Some(alpha) = a.alpha {
+        if !(alpha > 0.0 && alpha <= 1.0) {
+            return Err(CliError::Usage(format!("--alpha {alpha}: must be in (0, 1]")));
+        }
+    }
     let per_epoch = (data.len() - data.len().div_ceil(a.folds)) as u64;
     let planned = per_epoch * a.epochs as u64;
     let protocol = OnlineProtocol {
@@ -153,6 +169,9 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     set_threads(a.threads)?;
     if !a.regimes.is_empty() {
         return Err(CliError::Usage("--regimes applies to table-7.2 only".into()));
+    }
+    if a.trials == Some(0) {
+        return Err(CliError::Usage("--trials 0: must be at least 1".into()));
     }
     let five = a.which == Which::Synthetic5;
     let out = a

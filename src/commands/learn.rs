@@ -41,11 +41,14 @@ pub struct LearnArgs {
     /// such as "(SOM → LVQ1) ⇔ SOM" (ASCII "->" and "<=>" work too).
     #[arg(long, default_value = "SSLVQ")]
     pub learner: String,
-    /// Passes over the training split (the thesis's long regime, Sec. 7.2.3.1).
-    #[arg(long, default_value_t = 100)]
-    pub epochs: usize,
-    /// Fraction of the run after which the input view switches from SOM to
-    /// its second phase (⅒ for the thesis's 100-epoch runs, ½ for 2 epochs).
+    /// Passes over the training split [default: the thesis's long regime
+    /// (Sec. 7.2.3.1), 100 epochs of its 99 pairs, as about 9,900 samples:
+    /// 100 epochs for up to 99 training pairs, fewer for more, at least 1].
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Fraction of the run, in (0, 1), after which the input view switches
+    /// from SOM to its second phase (⅒ for the thesis's 100-epoch runs, ½
+    /// for 2 epochs).
     #[arg(long, default_value_t = 0.1)]
     pub switch: f64,
     /// Keep the output metric fixed instead of refreshing it every epoch
@@ -78,10 +81,40 @@ pub struct LearnArgs {
     pub save: PathBuf,
 }
 
+/// Samples seen in the thesis's long regime: 100 epochs of the 99-pair
+/// three-class set (Sec. 7.2.3.1).
+const LONG_REGIME_SAMPLES: usize = 100 * 99;
+
+/// The default number of epochs for `train` training pairs: the thesis's
+/// long regime as a number of samples, at most its 100 epochs. Measured in
+/// epochs alone, a larger data set would be trained for many more samples,
+/// and self-supervised LVQ with a constant rate is not stationary over
+/// long runs (docs/kstar.md): on 810 pairs, 100 epochs (81,000 samples)
+/// pushed every input prototype out of the data.
+pub fn default_epochs(train: usize) -> usize {
+    LONG_REGIME_SAMPLES.div_ceil(train.max(1)).clamp(1, 100)
+}
+
+/// How far outside the training data (in units of its largest scaled
+/// feature range) an input prototype must be to count as having left it.
+const FAR_OUT_MARGIN: f64 = 0.5;
+
 fn check_args(a: &LearnArgs) -> Result<LearnerKind, CliError> {
     let kind: LearnerKind = a.learner.parse()?;
-    if a.epochs == 0 {
-        return Err(CliError::Usage("--epochs must be at least 1".into()));
+    if a.epochs == Some(0) {
+        return Err(CliError::Usage("--epochs 0: must be at least 1".into()));
+    }
+    super::check_switch(a.switch)?;
+    for (flag, v) in [("--rows", a.rows), ("--cols", a.cols)] {
+        if v == 0 {
+            return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
+        }
+    }
+    if a.rows * a.cols < 2 {
+        return Err(CliError::Usage(format!(
+            "--rows {} --cols {}: a codebook needs at least 2 prototypes",
+            a.rows, a.cols
+        )));
     }
     if !(0.0..1.0).contains(&a.test_fraction) {
         return Err(CliError::Usage(format!(
@@ -106,7 +139,27 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         Some(l) if a.test_fraction > 0.0 => stratified_holdout(l, a.test_fraction, a.seed),
         _ => holdout(n, 0.0, a.seed),
     };
-    let planned = (a.epochs * train.len()) as u64;
+    if train.len() < 2 {
+        return Err(CliError::Usage(format!(
+            "{}: {} training pair(s); the learner needs at least 2{}",
+            data.source,
+            train.len(),
+            if test.is_empty() {
+                ""
+            } else {
+                " (lower --test-fraction?)"
+            }
+        )));
+    }
+    if let (Some(l), true, true) = (&data.labels, test.is_empty(), a.test_fraction > 0.0) {
+        let classes = l.iter().max().map_or(0, |m| m + 1);
+        eprintln!(
+            "warning: nothing held out for scoring: no class of --label has two rows \
+             ({classes} classes in {n} rows); no score is printed"
+        );
+    }
+    let epochs = a.epochs.unwrap_or_else(|| default_epochs(train.len()));
+    let planned = (epochs * train.len()) as u64;
     let (nin, nout) = (data.inputs[0].len(), data.outputs[0].len());
     let mut params = LearnerParams::thesis(kind, nin, nout, planned).with_switch(PhaseSwitch::AtFraction {
         fraction: a.switch,
@@ -152,12 +205,12 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
     bar.set_prefix(learner.notation());
     let mut order = train.clone();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed);
-    for _ in 0..a.epochs {
+    for _ in 0..epochs {
         order.shuffle(&mut rng);
         for &i in &order {
             learner
                 .partial_fit(&data.inputs[i], &data.outputs[i])
-                .map_err(|e| CliError::Usage(format!("{}: data row {}: {e}", data.source, i + 1)))?;
+                .map_err(|e| CliError::Usage(format!("{}: {e}", data.at(i))))?;
             bar.inc(1);
         }
         learner.save(&a.save)?;
@@ -168,8 +221,9 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         culling: a.culling,
         ..Default::default()
     })?;
-    report(&a, &learner, &classifier, &data, &train, &test)?;
-    println!("saved     {}", a.save.display());
+    report(&learner, &classifier, &data, &train, &test, epochs)?;
+    outln!("saved     {}", a.save.display());
+    warn_if_far_out(&learner, &data, &train)?;
     Ok(())
 }
 
@@ -183,16 +237,37 @@ fn index_name(i: ValidityIndex) -> &'static str {
     }
 }
 
+/// Warns when input prototypes have left the training data (the drift of
+/// self-supervised LVQ over long runs, docs/kstar.md).
+fn warn_if_far_out(learner: &SelfSupervisedLearner, data: &ViewData, train: &[usize]) -> Result<(), CliError> {
+    let view = learner.input();
+    let scaled = train
+        .iter()
+        .map(|&i| view.scale(&data.inputs[i], "input sample"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let far = view.codebook().outside_of(&scaled, FAR_OUT_MARGIN);
+    if !far.is_empty() {
+        eprintln!(
+            "warning: {} of {} input prototypes lie outside the training data (by more than half its range); \
+             self-supervised LVQ with a constant rate drifts over long runs (docs/kstar.md). \
+             Fewer --epochs, or --learner SSSOM, may predict better.",
+            far.len(),
+            view.codebook().len()
+        );
+    }
+    Ok(())
+}
+
 fn report(
-    a: &LearnArgs,
     learner: &SelfSupervisedLearner,
     c: &CrossViewClassifier,
     data: &ViewData,
     train: &[usize],
     test: &[usize],
+    epochs: usize,
 ) -> Result<(), CliError> {
     let p = learner.params();
-    println!(
+    outln!(
         "learner   {}   {}×{} {} codebooks, {} input and {} output features",
         learner.notation(),
         p.input.rows,
@@ -201,12 +276,13 @@ fn report(
         p.input.dim,
         p.output.dim
     );
-    println!(
-        "data      {}: {} training and {} held-out pairs, {} epochs ({} samples)",
+    outln!(
+        "data      {}: {} training and {} held-out pairs, {} epoch{} ({} samples)",
         data.source,
         train.len(),
         test.len(),
-        a.epochs,
+        epochs,
+        if epochs == 1 { "" } else { "s" },
         learner.step()
     );
     let votes: Vec<String> = c
@@ -215,7 +291,7 @@ fn report(
         .iter()
         .map(|(i, k)| format!("{} {k}", index_name(*i)))
         .collect();
-    println!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "));
+    outln!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "));
     let k = c.k_star();
     let mut samples = vec![0usize; k];
     for &i in train {
@@ -235,7 +311,7 @@ fn report(
         }
         None => None,
     };
-    println!(
+    outln!(
         "  class   training samples   labelled input prototypes{}",
         if truth.is_some() {
             "   majority ground truth"
@@ -248,7 +324,7 @@ fn report(
             .as_ref()
             .map(|t| t[l].map_or("—".to_string(), |g| data.label_names[g].clone()))
             .unwrap_or_default();
-        println!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt);
+        outln!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt);
     }
     if let (Some(l), false) = (&data.labels, test.is_empty()) {
         let pick = |rows: &[usize], v: &Vec<Vec<f64>>| rows.iter().map(|&i| v[i].clone()).collect::<Vec<_>>();
@@ -260,7 +336,7 @@ fn report(
             &pick(test, &data.outputs),
             &test.iter().map(|&i| l[i]).collect::<Vec<_>>(),
         )?;
-        println!(
+        outln!(
             "held-out  class discovery {:.1}%   class prediction {:.1}%   ({} pairs, Sec. 7.2.2)",
             100.0 * s.discovery,
             100.0 * s.prediction,
@@ -268,4 +344,22 @@ fn report(
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::default_epochs;
+
+    #[test]
+    fn default_epochs_are_the_long_regime_in_samples() {
+        // the thesis's 99 pairs and fewer: its 100 epochs
+        assert_eq!(default_epochs(89), 100);
+        assert_eq!(default_epochs(99), 100);
+        assert_eq!(default_epochs(0), 100);
+        // more: about 9,900 samples, rounded up to whole epochs
+        assert_eq!(default_epochs(100), 99);
+        assert_eq!(default_epochs(810), 13);
+        assert_eq!(default_epochs(9_900), 1);
+        assert_eq!(default_epochs(1_000_000), 1);
+    }
 }

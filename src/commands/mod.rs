@@ -1,5 +1,21 @@
 //! One module per subcommand.
 
+/// Writes to standard output, ignoring a closed pipe (`afford … | head`):
+/// the reader has stopped listening, which is not the command's failure.
+pub fn emit(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
+/// `println!` through [`emit`] for the subcommands (declared before their
+/// modules, so in scope in all of them): a closed pipe ends the output quietly
+/// instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::commands::emit(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 pub mod cv;
 pub mod evaluate;
 pub mod learn;
@@ -7,6 +23,20 @@ pub mod perceive;
 pub mod predict;
 pub mod reproduce;
 pub mod sim;
+
+/// `--switch`, the fraction of a run after which the self-supervised
+/// learners' input view changes from SOM to its second phase: strictly
+/// between 0 and 1, so that both phases happen.
+pub fn check_switch(switch: f64) -> Result<(), CliError> {
+    if switch > 0.0 && switch < 1.0 {
+        Ok(())
+    } else {
+        Err(CliError::Usage(format!(
+            "--switch {switch}: must be in (0, 1), the fraction of the run after which the input view \
+             leaves SOM"
+        )))
+    }
+}
 
 /// A command's failure, printed as `error: …`.
 #[derive(Debug, thiserror::Error)]

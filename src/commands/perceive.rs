@@ -258,7 +258,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
                     .collect();
                 let row = format!("{},{},{}", csv_field(name), p.contact_frame, values.join(","));
                 append_row(&a.out.join(format!("features-{rig}.csv")), &header, &row)?;
-                println!(
+                outln!(
                     "{name}: {rig}, {} object and {} effect features, contact at frame {}, {} object points",
                     p.object_features.len(),
                     p.effect_features.len(),
@@ -278,7 +278,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
             }
         }
     }
-    println!(
+    outln!(
         "{ok} trial(s) perceived, {failed} failed; results in {}",
         a.out.display()
     );

@@ -35,16 +35,31 @@ pub fn run(a: PredictArgs) -> Result<(), CliError> {
         culling: a.culling,
         ..Default::default()
     })?;
+    if data.labels.is_some() && data.outputs.is_empty() {
+        return Err(CliError::Usage(
+            "--label scores the predictions and needs --output COLUMNS as well: the output view decides \
+             each row's true class (Sec. 7.2.2)"
+                .into(),
+        ));
+    }
+    if data.labels.is_none() && !data.outputs.is_empty() {
+        return Err(CliError::Usage(
+            "--output is read only to score the predictions against --label; give both or neither".into(),
+        ));
+    }
     let k = c.k_star();
     let mut text = String::from("row,class,bmu,bmu_culled");
     for l in 1..=k {
         text.push_str(&format!(",p_class{l}"));
     }
+    if data.labels.is_some() {
+        text.push_str(",label");
+    }
     text.push('\n');
     for (i, x) in data.inputs.iter().enumerate() {
         let p = c
             .predict(x)
-            .map_err(|e| CliError::Usage(format!("{}: data row {}: {e}", data.source, i + 1)))?;
+            .map_err(|e| CliError::Usage(format!("{}: {e}", data.at(i))))?;
         text.push_str(&format!(
             "{},{},{},{}",
             i + 1,
@@ -55,6 +70,9 @@ pub fn run(a: PredictArgs) -> Result<(), CliError> {
         match &p.posteriors {
             Some(post) => post.iter().for_each(|v| text.push_str(&format!(",{v}"))),
             None => (0..k).for_each(|_| text.push(',')),
+        }
+        if let Some(l) = &data.labels {
+            text.push_str(&format!(",{}", csv_field(&data.label_names[l[i]])));
         }
         text.push('\n');
     }
@@ -74,12 +92,77 @@ pub fn run(a: PredictArgs) -> Result<(), CliError> {
                 path.display()
             );
         }
-        None => std::io::stdout()
-            .write_all(text.as_bytes())
-            .map_err(|e| CliError::Write {
+        None => match std::io::stdout().write_all(text.as_bytes()) {
+            // the reader stopped listening (`afford predict | head`)
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            r => r.map_err(|e| CliError::Write {
                 path: "standard output".into(),
                 message: e.to_string(),
             })?,
+        },
+    }
+    if let Some(l) = &data.labels {
+        let s = score(&c, &data.outputs, l, &data.inputs, &data.outputs, l)?;
+        eprintln!(
+            "scored    class discovery {:.1}%   class prediction {:.1}%   ({} rows, k* = {}; each class \
+             labelled by the most frequent --label among these rows, Sec. 7.2.2)",
+            100.0 * s.discovery,
+            100.0 * s.prediction,
+            data.inputs.len(),
+            s.k_star
+        );
     }
     Ok(())
+}
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_without_features_names_its_file_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = three_class_dual_view(0);
+        let mut p = LearnerParams::thesis(LearnerKind::SsGlvq, 13, 13, 60);
+        p.input.scaling = Scaling::Online { width: 2.0 };
+        p.output.scaling = Scaling::Online { width: 2.0 };
+        let mut l: SelfSupervisedLearner = SelfSupervisedLearner::new(p).unwrap();
+        for i in 0..60 {
+            l.partial_fit(&d.inputs[i], &d.outputs[i]).unwrap();
+        }
+        let model = dir.path().join("model.json");
+        l.save(&model).unwrap();
+        // Header on line 1, a blank line 2, data on lines 3 and 5 (line 4
+        // is blank): the second data row is file line 5.
+        let header: Vec<String> = (1..=13).map(|i| format!("x{i}")).collect();
+        let known = vec!["0.5"; 13].join(",");
+        let missing = vec!["NA"; 13].join(",");
+        let csv = dir.path().join("new.csv");
+        std::fs::write(&csv, format!("{}\n\n{known}\n\n{missing}\n", header.join(","))).unwrap();
+        let e = run(PredictArgs {
+            data: DataArgs {
+                data: Some(csv.clone()),
+                input: Some("x1..x13".into()),
+                output: None,
+                label: None,
+            },
+            model,
+            out: Some(dir.path().join("out.csv")),
+            culling: false,
+            seed: 0,
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with(&format!("{}:5: ", csv.display())), "{e}");
+        assert!(e.contains("no known feature") && !e.contains("data row"), "{e}");
+    }
 }

@@ -9,9 +9,9 @@ use afford_experiments::svm::SvmGrid;
 use afford_learner::lvq::GlvqGradient;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::CliError;
+use super::{emit, CliError};
 
-/// Which table to reproduce.
+/// Which experiment of the thesis to reproduce.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Which {
     /// Table 7.2 (8 learners × 6 datasets × 4 regimes) and Figure 7.1.
@@ -33,10 +33,12 @@ pub enum Which {
 /// Arguments of `afford reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct ReproduceArgs {
-    /// The table.
+    /// The experiment.
     #[arg(value_enum)]
     pub which: Which,
-    /// Output folder for CSV, JSON, tables and figures [default: out/table-7.2 or out/table-7.3].
+    /// Output folder for CSV, JSON, tables and figures [default: out/ and
+    /// the experiment's name: out/table-7.2, out/table-7.3, out/synthetic,
+    /// out/synthetic-5class].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Master seed: the same seed gives the same results on any number of threads.
@@ -111,12 +113,6 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
             .map_err(|e| CliError::Usage(format!("--threads: {e}")))?;
     }
     Ok(())
-}
-
-/// Writes to stdout, ignoring a closed pipe (`afford … | head`).
-pub fn emit(text: &str) {
-    use std::io::Write;
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }
 
 /// The command line as typed, for the record.

@@ -66,7 +66,7 @@ pub fn render(a: RenderArgs) -> Result<(), CliError> {
     let scene = Scene::load(&a.rig.scene)?;
     let pre = render_pre_push(&scene, &request(&a.rig, None))?;
     let files = write_pre_push(&a.rig.out, &pre)?;
-    println!(
+    outln!(
         "rendered {} in pose {} into {} ({} files)",
         pre.truth.object,
         pre.truth.pose,
@@ -100,7 +100,7 @@ pub fn push(a: PushArgs) -> Result<(), CliError> {
     let trial = run_trial(&scene, &request(&a.rig, a.push.clone()), &opts)?;
     write_trial(&a.rig.out, &trial)?;
     let outcome = &trial.truth.ground.outcome;
-    println!(
+    outln!(
         "trial written to {}: {} video frames, {} physics steps, outcome {:?}",
         a.rig.out.display(),
         trial.sensors.video.len(),

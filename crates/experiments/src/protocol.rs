@@ -423,11 +423,12 @@ pub fn trial_folds(data: &Dataset, protocol: &Protocol, trials: usize) -> Result
 /// Initial prototypes and labels for one fold.
 fn initial_codebook(
     fold: &ScaledFold,
-    classes: usize,
+    data: &Dataset,
     m: usize,
     init: Init,
     rng: &mut ChaCha8Rng,
 ) -> Result<(Codebook, Vec<usize>)> {
+    let classes = data.classes();
     let labels = balanced_labels(m, classes);
     match init {
         Init::Random => {
@@ -439,6 +440,20 @@ fn initial_codebook(
             let mut per_class = vec![0; classes];
             for &l in &labels {
                 per_class[l] += 1;
+            }
+            for (c, &k) in per_class.iter().enumerate() {
+                let n = fold.train_y.iter().filter(|&&y| y == c).count();
+                if n < k {
+                    return Err(ExperimentError::BadDataset {
+                        dataset: data.name.clone(),
+                        message: format!(
+                            "class `{}` has {n} sample(s) in a training fold, fewer than its {k} prototype(s) \
+                             for class-cluster-mean initialisation (the {m} prototypes are shared among \
+                             {classes} classes); use fewer --folds or only random-initialisation regimes",
+                            data.class_names.get(c).map_or("?", String::as_str)
+                        ),
+                    });
+                }
             }
             Ok(class_mean_prototypes(&fold.train_x, &fold.train_y, &per_class, rng)?)
         }
@@ -460,7 +475,7 @@ fn run_fold(
     let fold = ScaledFold::new(data, &train, test)?;
     let base = derive_seed(protocol.seed, &[trial as u64, fold_index as u64]);
     let mut init_rng = ChaCha8Rng::seed_from_u64(derive_seed(base, &[1]));
-    let (codebook, labels) = initial_codebook(&fold, data.classes(), protocol.prototypes, regime.init, &mut init_rng)?;
+    let (codebook, labels) = initial_codebook(&fold, data, protocol.prototypes, regime.init, &mut init_rng)?;
     let mut out = Vec::with_capacity(learners.len());
     for kind in learners {
         let steps = (regime.epochs * fold.train_x.len()) as u64;

@@ -604,16 +604,33 @@ pub fn table_7_3(opts: &Options, grid: &SvmGrid, progress: &ProgressBar) -> Resu
 }
 
 /// `afford cv`: the protocol on one dataset (a user's CSV) with the given
-/// learners and regimes; writes into `opts.out` like Table 7.2.
-pub fn cross_validate(data: &Dataset, folds: usize, opts: &Options, progress: &ProgressBar) -> Result<Report> {
+/// learners and regimes, `folds`-fold, with `prototypes` prototypes shared
+/// among the classes (10 in the thesis); writes into `opts.out` like
+/// Table 7.2.
+pub fn cross_validate(
+    data: &Dataset,
+    folds: usize,
+    prototypes: usize,
+    opts: &Options,
+    progress: &ProgressBar,
+) -> Result<Report> {
     check_counts(opts)?;
     data.validate()?;
+    if prototypes < data.classes() {
+        return Err(ExperimentError::BadDataset {
+            dataset: data.name.clone(),
+            message: format!(
+                "{prototypes} prototype(s) for {} classes; every class needs at least one",
+                data.classes()
+            ),
+        });
+    }
     let regimes = regimes(opts)?;
     let protocol = Protocol {
         seed: opts.seed,
         glvq_gradient: opts.glvq_gradient,
         folds,
-        ..Protocol::default()
+        prototypes,
     };
     crate::cv::check_stratifiable(data, folds)?;
     let learners = if opts.learners.is_empty() {

@@ -194,6 +194,56 @@ impl Codebook {
         &self.weights
     }
 
+    /// The prototypes that have left the data: those with a component
+    /// (or a non-finite one) further than `margin` × `r` outside the
+    /// samples' range in that feature, where `r` is the largest feature
+    /// range of the samples (1 for min–max-scaled training data). The
+    /// samples are in the codebook's space (scaled); missing (NaN) values
+    /// are skipped, and with no finite sample nothing is reported.
+    ///
+    /// A diagnostic, not part of any thesis equation: self-supervised LVQ
+    /// with a constant rate can push prototypes out of the data over long
+    /// runs (`docs/kstar.md`), and a classifier whose prototypes are all
+    /// outside predicts one class for everything.
+    ///
+    /// ```
+    /// use afford_learner::codebook::Codebook;
+    /// use afford_learner::lattice::{Lattice, LatticeShape};
+    /// let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+    /// let cb = Codebook::from_prototypes(lattice, 1, vec![0.5, 7.0]).unwrap();
+    /// let samples = [[0.0], [1.0]];
+    /// assert_eq!(cb.outside_of(&samples, 0.5), vec![1]);
+    /// ```
+    pub fn outside_of<S: AsRef<[f64]>>(&self, samples: &[S], margin: f64) -> Vec<usize> {
+        let n = self.dim;
+        let mut lo = vec![f64::INFINITY; n];
+        let mut hi = vec![f64::NEG_INFINITY; n];
+        for x in samples {
+            for (l, &v) in x.as_ref().iter().enumerate().take(n) {
+                if v.is_finite() {
+                    lo[l] = lo[l].min(v);
+                    hi[l] = hi[l].max(v);
+                }
+            }
+        }
+        let r = (0..n)
+            .filter(|&l| hi[l] >= lo[l])
+            .map(|l| hi[l] - lo[l])
+            .fold(0.0, f64::max);
+        if !(0..n).any(|l| hi[l] >= lo[l]) {
+            return Vec::new();
+        }
+        let slack = margin.max(0.0) * r;
+        (0..self.len())
+            .filter(|&j| {
+                self.prototype(j)
+                    .iter()
+                    .enumerate()
+                    .any(|(l, &w)| !w.is_finite() || (hi[l] >= lo[l] && (w < lo[l] - slack || w > hi[l] + slack)))
+            })
+            .collect()
+    }
+
     /// The metric's relevance weights `λ`: all 1 for the plain Euclidean
     /// metric, non-negative and summing to 1 once set by a relevance rule.
     pub fn relevances(&self) -> &[f64] {
@@ -477,5 +527,21 @@ mod tests {
         let b = Codebook::random_uniform(l, 4, 0.0, 1.0, &mut r2).unwrap();
         assert_eq!(a, b);
         assert!(a.prototypes().iter().all(|&v| (0.0..1.0).contains(&v)));
+    }
+
+    #[test]
+    fn prototypes_outside_the_data() {
+        let lattice = Lattice::new(1, 3, LatticeShape::Rectangular).unwrap();
+        // feature 0 ranges over [0, 1], feature 1 over [0, 0.5]; the unit is 1
+        let samples = vec![vec![0.0, 0.0], vec![1.0, f64::NAN], vec![0.5, 0.5]];
+        let cb = Codebook::from_prototypes(lattice.clone(), 2, vec![0.5, 0.25, 1.4, 0.2, 0.5, -0.6]).unwrap();
+        assert_eq!(cb.outside_of(&samples, 0.5), vec![2]);
+        assert_eq!(cb.outside_of(&samples, 0.3), vec![1, 2]);
+        assert!(cb.outside_of(&samples, 1.0).is_empty());
+        let none: Vec<Vec<f64>> = vec![vec![f64::NAN, f64::NAN]];
+        assert!(cb.outside_of(&none, 0.5).is_empty());
+        let mut far = cb.clone();
+        far.prototype_mut(0)[0] = f64::INFINITY;
+        assert_eq!(far.outside_of(&samples, 1.0), vec![0]);
     }
 }

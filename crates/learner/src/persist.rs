@@ -61,14 +61,34 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         writer.flush().map_err(|e| LearnerError::Save(e.to_string()))
     }
 
-    /// Writes the learner to a file (through a temporary file renamed into
-    /// place, so an interrupted save never leaves a half-written model).
+    /// Writes the learner to a file (through a temporary file beside it,
+    /// renamed into place, so an interrupted save never leaves a
+    /// half-written model). Missing parent folders are created. Errors name
+    /// `path`; a failed save removes its temporary file and leaves an
+    /// existing file at `path` as it was.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
+        let fail = |e: &dyn std::fmt::Display| LearnerError::Save(format!("{}: {e}", path.display()));
+        if path.is_dir() {
+            return Err(fail(&"is a folder; give a file name such as model.json"));
+        }
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| fail(&e))?;
+        }
         let tmp = path.with_extension("tmp-save");
-        let f = std::fs::File::create(&tmp).map_err(|e| LearnerError::Save(format!("{}: {e}", tmp.display())))?;
-        self.save_to_writer(std::io::BufWriter::new(f))?;
-        std::fs::rename(&tmp, path).map_err(|e| LearnerError::Save(format!("{}: {e}", path.display())))
+        let written = std::fs::File::create(&tmp)
+            .map_err(|e| fail(&e))
+            .and_then(|f| {
+                self.save_to_writer(std::io::BufWriter::new(f)).map_err(|e| match e {
+                    LearnerError::Save(m) => fail(&m),
+                    other => other,
+                })
+            })
+            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| fail(&e)));
+        if written.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written
     }
 
     /// Reads a learner written by [`Self::save_to_writer`].
@@ -197,6 +217,21 @@ mod tests {
         let missing =
             SelfSupervisedLearner::<crate::relevance::NoRelevance>::load(dir.join("absent.json")).unwrap_err();
         assert!(missing.to_string().contains("absent.json"), "{missing}");
+        // saving: a missing parent folder is made; a folder as the path is
+        // an error naming it, and no temporary file is left behind
+        let l = SelfSupervisedLearner::<crate::relevance::NoRelevance>::new(LearnerParams::thesis(
+            LearnerKind::SsSom,
+            2,
+            2,
+            10,
+        ))
+        .unwrap();
+        let nested = dir.join("runs").join("a").join("model.json");
+        l.save(&nested).unwrap();
+        assert!(nested.exists());
+        let e = l.save(&dir).unwrap_err().to_string();
+        assert!(e.contains(&dir.display().to_string()) && e.contains("folder"), "{e}");
+        assert!(!dir.with_extension("tmp-save").exists());
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -97,10 +97,14 @@ impl OnlineProtocol {
                 self.folds
             )));
         }
-        if self.trials == 0 || self.epochs == 0 || self.every == 0 {
-            return Err(ExperimentError::Usage(
-                "trials, epochs and every must be at least 1".into(),
-            ));
+        for (name, v) in [
+            ("trials", self.trials as u64),
+            ("epochs", self.epochs as u64),
+            ("every", self.every),
+        ] {
+            if v == 0 {
+                return Err(ExperimentError::Usage(format!("{name} = 0: must be at least 1")));
+            }
         }
         if self.output_relevance_every == Some(0) {
             return Err(ExperimentError::Usage(
