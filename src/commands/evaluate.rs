@@ -151,6 +151,11 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
 }
 
 fn findings_markdown(findings: &[Finding]) -> String {
+    if findings.is_empty() {
+        return "No finding of the thesis compares only the learners run here (each needs its own pair or group \
+                of learners; run without --learners for all of them).\n"
+            .into();
+    }
     let mut s = String::from("| finding | claim | reproduced | figures |\n|---|---|---|---|\n");
     for f in findings {
         s.push_str(&format!(

@@ -115,13 +115,25 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The command line as typed, for the record.
+/// The command line as typed, for the record: arguments a POSIX shell
+/// would split or expand are single-quoted, so it can be pasted back.
 pub fn command_line() -> String {
-    let mut args: Vec<String> = std::env::args().collect();
+    let mut args: Vec<String> = std::env::args().map(|a| shell_word(&a)).collect();
     if let Some(first) = args.first_mut() {
         *first = "afford".into();
     }
     args.join(" ")
+}
+
+/// `word` as one POSIX shell word: unchanged when it holds only
+/// characters no shell treats specially, single-quoted otherwise.
+fn shell_word(word: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "-_.,/:=+@%".contains(c) || !c.is_ascii();
+    if !word.is_empty() && word.chars().all(|c| plain(c) && !c.is_whitespace()) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
 }
 
 /// Runs `afford reproduce`.
@@ -178,4 +190,20 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         start.elapsed().as_secs_f64()
     ));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+
+    #[test]
+    fn shell_words_paste_back() {
+        assert_eq!(shell_word("--learners"), "--learners");
+        assert_eq!(shell_word("SSSOM,GLVQ"), "SSSOM,GLVQ");
+        assert_eq!(shell_word("x1..x13"), "x1..x13");
+        assert_eq!(shell_word("(SOM -> FC2GLVQ) <=> SOM"), "'(SOM -> FC2GLVQ) <=> SOM'");
+        assert_eq!(shell_word("(SOM → GLVQ) ⇔ SOM"), "'(SOM → GLVQ) ⇔ SOM'");
+        assert_eq!(shell_word("it's"), "'it'\\''s'");
+        assert_eq!(shell_word(""), "''");
+    }
 }
