@@ -180,6 +180,33 @@ fn learn_defaults_to_the_long_regime_in_samples() {
 }
 
 #[test]
+fn learners_with_training_time_relevance_are_saved_and_predict() {
+    let dir = scratch("relevance");
+    for (learner, notation) in [
+        ("SSFC2GLVQ", "(SOM → FC2GLVQ) ⇔ SOM"),
+        ("(SOM->RLVQ1)<=>SOM", "(SOM → RLVQ1) ⇔ SOM"),
+    ] {
+        let o = afford(
+            &dir,
+            &["learn", "--learner", learner, "--epochs", "2", "--save", "m.json"],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains(notation), "{}", stdout(&o));
+        let p = afford(&dir, &["predict", "--model", "m.json"]);
+        assert!(p.status.success(), "{}", stderr(&p));
+        assert_eq!(stdout(&p).lines().count(), 100);
+    }
+    let o = afford(&dir, &["learn", "--learner", "GLVQ"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("fully-supervised"),
+        "{}",
+        stderr(&o)
+    );
+    let o = afford(&dir, &["learn", "--learner", "SSGRLVQ", "--beta", "2"]);
+    assert!(!o.status.success() && stderr(&o).contains("--beta 2"), "{}", stderr(&o));
+}
+
+#[test]
 fn a_closed_pipe_ends_the_output_quietly() {
     let dir = scratch("pipe");
     for args in [&["learn", "--epochs", "1"][..], &["predict"][..]] {

@@ -2,11 +2,17 @@
 
 use std::path::PathBuf;
 
+use afford_experiments::online::{GridLearner, SsRelevance};
 use afford_experiments::split::{holdout, stratified_holdout};
 use afford_learner::classify::CrossViewClassifier;
 use afford_learner::lattice::LatticeShape;
 use afford_learner::meta::ValidityIndex;
 use afford_learner::prelude::*;
+use afford_learner::relevance::RelevanceRule;
+use afford_relevance::any::AnyRule;
+use afford_relevance::fc2::Fc2;
+use afford_relevance::grlvq::Grlvq;
+use afford_relevance::rlvq::Rlvq;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -37,10 +43,16 @@ pub enum ScalingArg {
 pub struct LearnArgs {
     #[command(flatten)]
     pub data: DataArgs,
-    /// The learner: SOM⇔SOM, SSSOM, SSLVQ, SSGLVQ, or the thesis's notation
-    /// such as "(SOM → LVQ1) ⇔ SOM" (ASCII "->" and "<=>" work too).
+    /// The learner: SOM⇔SOM, SSSOM, SSLVQ, SSGLVQ, with training-time
+    /// relevance (Sec. 5.3.1) SSRLVQ1, SSGRLVQ, SSFC2LVQ1, SSFC2GLVQ, or the
+    /// thesis's notation such as "(SOM → FC2GLVQ) ⇔ SOM" (ASCII "->" and
+    /// "<=>" work too).
     #[arg(long, default_value = "SSLVQ")]
     pub learner: String,
+    /// Relevance learning rate β of SSRLVQ1 and SSGRLVQ (Eqs. 5.1–5.3);
+    /// FC2 needs none.
+    #[arg(long, default_value_t = 0.1)]
+    pub beta: f64,
     /// Passes over the training split [default: the thesis's long regime
     /// (Sec. 7.2.3.1), 100 epochs of its 99 pairs, as about 9,900 samples:
     /// 100 epochs for up to 99 training pairs, fewer for more, at least 1].
@@ -99,8 +111,35 @@ pub fn default_epochs(train: usize) -> usize {
 /// feature range) an input prototype must be to count as having left it.
 const FAR_OUT_MARGIN: f64 = 0.5;
 
-fn check_args(a: &LearnArgs) -> Result<LearnerKind, CliError> {
-    let kind: LearnerKind = a.learner.parse()?;
+/// The self-supervised learner `--learner` names, and its training-time
+/// relevance rule (with `--beta`), if any.
+fn parse_learner(a: &LearnArgs, input_dim: usize) -> Result<(LearnerKind, Option<AnyRule>), CliError> {
+    let (kind, relevance) = match GridLearner::parse(&a.learner)? {
+        GridLearner::SelfSupervised { kind, relevance } => (kind, relevance),
+        GridLearner::Supervised(k) => {
+            return Err(CliError::Usage(format!(
+                "--learner {}: a fully-supervised learner; `learn` trains the self-supervised ones \
+                 (`afford cv` and `afford evaluate` run supervised learners)",
+                k.name()
+            )))
+        }
+    };
+    let prototypes = a.rows * a.cols;
+    let rule = match relevance {
+        SsRelevance::None => None,
+        SsRelevance::Rlvq => Some(AnyRule::Rlvq(Rlvq { beta: a.beta })),
+        SsRelevance::Grlvq => Some(AnyRule::Grlvq(Grlvq { beta: a.beta })),
+        SsRelevance::Fc2 => Some(AnyRule::Fc2(Fc2::self_supervised(prototypes, input_dim))),
+    };
+    if let Some(r) = &rule {
+        r.check()
+            .map_err(|m| CliError::Usage(format!("--beta {}: {m}", a.beta)))?;
+    }
+    Ok((kind, rule))
+}
+
+fn check_args(a: &LearnArgs) -> Result<(), CliError> {
+    GridLearner::parse(&a.learner)?;
     if a.epochs == Some(0) {
         return Err(CliError::Usage("--epochs 0: must be at least 1".into()));
     }
@@ -122,12 +161,12 @@ fn check_args(a: &LearnArgs) -> Result<LearnerKind, CliError> {
             a.test_fraction
         )));
     }
-    Ok(kind)
+    Ok(())
 }
 
 /// Runs `afford learn`.
 pub fn run(a: LearnArgs) -> Result<(), CliError> {
-    let kind = check_args(&a)?;
+    check_args(&a)?;
     let data = a.data.load(a.seed, true, &[])?;
     if data.inputs.len() != data.outputs.len() || data.inputs.is_empty() {
         return Err(CliError::Usage(
@@ -161,6 +200,7 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
     let epochs = a.epochs.unwrap_or_else(|| default_epochs(train.len()));
     let planned = (epochs * train.len()) as u64;
     let (nin, nout) = (data.inputs[0].len(), data.outputs[0].len());
+    let (kind, rule) = parse_learner(&a, nin)?;
     let mut params = LearnerParams::thesis(kind, nin, nout, planned).with_switch(PhaseSwitch::AtFraction {
         fraction: a.switch,
         planned,
@@ -194,8 +234,30 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
     if !a.fixed_output_metric {
         params = params.with_output_relevance(train.len().max(1) as u64);
     }
-    let mut learner = SelfSupervisedLearner::new(params)?;
+    match rule {
+        None => train_and_report(SelfSupervisedLearner::new(params)?, &a, &data, &train, &test, epochs),
+        Some(r) => train_and_report(
+            SelfSupervisedLearner::with_relevance(params, r)?,
+            &a,
+            &data,
+            &train,
+            &test,
+            epochs,
+        ),
+    }
+}
 
+/// Trains `learner` for `epochs` over the training pairs, saving it after
+/// every epoch, then reports what it discovered.
+fn train_and_report<R: RelevanceRule>(
+    mut learner: SelfSupervisedLearner<R>,
+    a: &LearnArgs,
+    data: &ViewData,
+    train: &[usize],
+    test: &[usize],
+    epochs: usize,
+) -> Result<(), CliError> {
+    let planned = (epochs * train.len()) as u64;
     let bar = ProgressBar::new(planned);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} samples ({per_sec}, eta {eta})")
@@ -203,7 +265,7 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
             .progress_chars("=> "),
     );
     bar.set_prefix(learner.notation());
-    let mut order = train.clone();
+    let mut order = train.to_vec();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed);
     for _ in 0..epochs {
         order.shuffle(&mut rng);
@@ -221,9 +283,9 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         culling: a.culling,
         ..Default::default()
     })?;
-    report(&learner, &classifier, &data, &train, &test, epochs)?;
+    report(&learner, &classifier, data, train, test, epochs)?;
     outln!("saved     {}", a.save.display());
-    warn_if_far_out(&learner, &data, &train)?;
+    warn_if_far_out(&learner, data, train)?;
     Ok(())
 }
 
@@ -239,7 +301,11 @@ fn index_name(i: ValidityIndex) -> &'static str {
 
 /// Warns when input prototypes have left the training data (the drift of
 /// self-supervised LVQ over long runs, docs/kstar.md).
-fn warn_if_far_out(learner: &SelfSupervisedLearner, data: &ViewData, train: &[usize]) -> Result<(), CliError> {
+fn warn_if_far_out<R: RelevanceRule>(
+    learner: &SelfSupervisedLearner<R>,
+    data: &ViewData,
+    train: &[usize],
+) -> Result<(), CliError> {
     let view = learner.input();
     let scaled = train
         .iter()
@@ -248,9 +314,9 @@ fn warn_if_far_out(learner: &SelfSupervisedLearner, data: &ViewData, train: &[us
     let far = view.codebook().outside_of(&scaled, FAR_OUT_MARGIN);
     if !far.is_empty() {
         eprintln!(
-            "warning: {} of {} input prototypes lie outside the training data (by more than half its range); \
-             self-supervised LVQ with a constant rate drifts over long runs (docs/kstar.md). \
-             Fewer --epochs, or --learner SSSOM, may predict better.",
+            "warning: {} of {} input prototypes have left the training data (by more than half its range): \
+             self-supervised LVQ with a constant rate drifts over long runs (docs/kstar.md); \
+             if prediction suffers, try fewer --epochs or --learner SSSOM",
             far.len(),
             view.codebook().len()
         );
@@ -258,8 +324,8 @@ fn warn_if_far_out(learner: &SelfSupervisedLearner, data: &ViewData, train: &[us
     Ok(())
 }
 
-fn report(
-    learner: &SelfSupervisedLearner,
+fn report<R: RelevanceRule>(
+    learner: &SelfSupervisedLearner<R>,
     c: &CrossViewClassifier,
     data: &ViewData,
     train: &[usize],

@@ -3,7 +3,10 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use afford_learner::persist::saved_relevance;
 use afford_learner::prelude::*;
+use afford_learner::relevance::{NoRelevance, RelevanceRule};
+use afford_relevance::any::AnyRule;
 
 use super::CliError;
 use crate::data::DataArgs;
@@ -29,7 +32,15 @@ pub struct PredictArgs {
 
 /// Runs `afford predict`.
 pub fn run(a: PredictArgs) -> Result<(), CliError> {
-    let learner: SelfSupervisedLearner = SelfSupervisedLearner::load(&a.model)?;
+    // a learner with a training-time relevance rule is saved as `AnyRule`
+    if saved_relevance(&a.model)? == std::any::type_name::<AnyRule>() {
+        predict_with(SelfSupervisedLearner::<AnyRule>::load(&a.model)?, &a)
+    } else {
+        predict_with(SelfSupervisedLearner::<NoRelevance>::load(&a.model)?, &a)
+    }
+}
+
+fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &PredictArgs) -> Result<(), CliError> {
     let data = a.data.load(a.seed, false, &learner.params().input.names)?;
     let c = learner.classifier(ClassifierParams {
         culling: a.culling,

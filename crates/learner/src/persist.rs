@@ -44,6 +44,26 @@ fn type_name<R>() -> &'static str {
     std::any::type_name::<R>()
 }
 
+/// The relevance rule type a saved learner was written with (the
+/// `relevance` field of its file), so that a caller can choose the
+/// [`SelfSupervisedLearner`] type to load it as; compare it with
+/// `std::any::type_name` of the candidates. Errors name the file.
+pub fn saved_relevance(path: impl AsRef<Path>) -> Result<String> {
+    #[derive(Deserialize)]
+    struct Head {
+        format: String,
+        relevance: String,
+    }
+    let path = path.as_ref();
+    let fail = |m: String| LearnerError::Load(format!("{}: {m}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+    let head: Head = serde_json::from_str(&text).map_err(|e| fail(format!("not a saved learner ({e})")))?;
+    if head.format != FORMAT {
+        return Err(fail(format!("format is `{}`, expected `{FORMAT}`", head.format)));
+    }
+    Ok(head.relevance)
+}
+
 impl<R: RelevanceRule> SelfSupervisedLearner<R> {
     /// Writes the learner to `writer`.
     pub fn save_to_writer<W: Write>(&self, mut writer: W) -> Result<()> {
@@ -232,6 +252,13 @@ mod tests {
         let e = l.save(&dir).unwrap_err().to_string();
         assert!(e.contains(&dir.display().to_string()) && e.contains("folder"), "{e}");
         assert!(!dir.with_extension("tmp-save").exists());
+        // the relevance rule a file was saved with, before loading it
+        assert_eq!(
+            saved_relevance(&nested).unwrap(),
+            std::any::type_name::<crate::relevance::NoRelevance>()
+        );
+        let e = saved_relevance(&path).unwrap_err().to_string();
+        assert!(e.contains("model.json") && e.contains("not a saved learner"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 
