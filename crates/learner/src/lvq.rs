@@ -44,6 +44,11 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
 /// printed step, which scales as `1/d`, moves prototypes about `n` times
 /// further than plain GLVQ does; the weighted step at `λ_l = 1/n` is exactly
 /// plain GLVQ's. Table 7.2 under both is in `docs/results/table-7.2.md`.
+///
+/// On data with many features the printed step grows with them (49 times
+/// plain GLVQ's for the 49 KUKA object features at `λ_l = 1/n`), so the
+/// thesis's rates may overshoot; [`Self::RelevanceWeighted`] keeps plain
+/// GLVQ's scale whatever `n`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GlvqGradient {
