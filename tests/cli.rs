@@ -119,40 +119,13 @@ fn predict_scores_against_a_label_column() {
         .iter()
         .any(|k| l.ends_with(&format!(",{k}")))));
     // --label without --output, or --output without --label, is an error
-    let o = afford(
-        &dir,
-        &[
-            "predict",
-            "--model",
-            "m.json",
-            "--data",
-            "pushes.csv",
-            "--label",
-            "kind",
-        ],
-    );
-    assert!(
-        !o.status.success() && stderr(&o).contains("needs --output"),
-        "{}",
-        stderr(&o)
-    );
-    let o = afford(
-        &dir,
-        &[
-            "predict",
-            "--model",
-            "m.json",
-            "--data",
-            "pushes.csv",
-            "--output",
-            "y1..y13",
-        ],
-    );
-    assert!(
-        !o.status.success() && stderr(&o).contains("give both or neither"),
-        "{}",
-        stderr(&o)
-    );
+    let fails_with = |extra: &[&str], says: &str| {
+        let base = ["predict", "--model", "m.json", "--data", "pushes.csv"];
+        let o = afford(&dir, &[&base[..], extra].concat());
+        assert!(!o.status.success() && stderr(&o).contains(says), "{}", stderr(&o));
+    };
+    fails_with(&["--label", "kind"], "needs --output");
+    fails_with(&["--output", "y1..y13"], "give both or neither");
 }
 
 #[test]
