@@ -349,4 +349,12 @@ fn push_runs_a_trial_and_reports_unknown_names() {
         ],
     );
     assert!(stderr(&o).contains("WIDTHxHEIGHT"), "{}", stderr(&o));
+    // run outside the repository, the default scene is not there
+    let o = afford(&dir, &["render"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("scenes/katana.toml: no such scene file") && stderr(&o).contains("--scene PATH"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -52,6 +52,18 @@ pub struct PushArgs {
     pub no_video: bool,
 }
 
+/// Loads `--scene`; a missing file says where the shipped scenes are.
+fn load_scene(rig: &RigArgs) -> Result<Scene, CliError> {
+    if !rig.scene.exists() {
+        return Err(CliError::Usage(format!(
+            "{}: no such scene file; the shipped scenes are scenes/katana.toml and scenes/kuka.toml in \
+             the afford repository (run from its root, or give --scene PATH)",
+            rig.scene.display()
+        )));
+    }
+    Ok(Scene::load(&rig.scene)?)
+}
+
 fn request(rig: &RigArgs, push: Option<String>) -> TrialRequest {
     TrialRequest {
         object: rig.object.clone(),
@@ -63,7 +75,7 @@ fn request(rig: &RigArgs, push: Option<String>) -> TrialRequest {
 
 /// Runs `afford render`: the pre-push colour image, depth PNG and PLY.
 pub fn render(a: RenderArgs) -> Result<(), CliError> {
-    let scene = Scene::load(&a.rig.scene)?;
+    let scene = load_scene(&a.rig)?;
     let pre = render_pre_push(&scene, &request(&a.rig, None))?;
     let files = write_pre_push(&a.rig.out, &pre)?;
     outln!(
@@ -91,7 +103,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
 /// or left the table is written too, and reported as such.
 pub fn push(a: PushArgs) -> Result<(), CliError> {
     let video_size = a.video_size.as_deref().map(parse_size).transpose()?;
-    let scene = Scene::load(&a.rig.scene)?;
+    let scene = load_scene(&a.rig)?;
     let opts = CaptureOptions {
         video: !a.no_video,
         video_size,
