@@ -69,10 +69,19 @@ impl ViewData {
 }
 
 impl DataArgs {
-    /// Loads the views; `need_output` is false for prediction, where only
-    /// the input view is read. `default_input` names the input columns
-    /// when --input is not given (e.g. the names saved with a model).
-    pub fn load(&self, seed: u64, need_output: bool, default_input: &[String]) -> Result<ViewData, CliError> {
+    /// Loads the views; `need_output` is false for prediction, where the
+    /// output view is read only to score against --label. `default_input`
+    /// and `default_output` name the columns when --input or --output is
+    /// not given (the names saved with a model; --output then only with
+    /// --label). No column may be in more than one of the views and the
+    /// label.
+    pub fn load(
+        &self,
+        seed: u64,
+        need_output: bool,
+        default_input: &[String],
+        default_output: &[String],
+    ) -> Result<ViewData, CliError> {
         let Some(path) = &self.data else {
             if self.input.is_some() || self.output.is_some() || self.label.is_some() {
                 return Err(CliError::Usage(
@@ -91,11 +100,24 @@ impl DataArgs {
         let out_cols = match (&self.output, need_output) {
             (Some(s), _) => table.columns(&ColumnSelection(s.clone()))?,
             (None, true) => return Err(CliError::Usage("--output COLUMNS is required with --data".into())),
+            (None, false) if self.label.is_some() && !default_output.is_empty() => {
+                table.columns(&ColumnSelection(default_output.join(",")))?
+            }
             (None, false) => Vec::new(),
         };
-        let (labels, label_names) = match &self.label {
-            Some(l) => {
-                let c = table.column(l)?;
+        let label_col = self.label.as_deref().map(|l| table.column(l)).transpose()?;
+        let mut seen = std::collections::BTreeSet::new();
+        for &c in in_cols.iter().chain(&out_cols).chain(&label_col) {
+            if !seen.insert(c) {
+                return Err(CliError::Usage(format!(
+                    "{}: column `{}` is selected twice; --input, --output and --label must not share columns",
+                    path.display(),
+                    table.headers()[c]
+                )));
+            }
+        }
+        let (labels, label_names) = match label_col {
+            Some(c) => {
                 let (idx, names) = table.labels(c)?;
                 (Some(idx), names)
             }

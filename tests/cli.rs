@@ -118,14 +118,65 @@ fn predict_scores_against_a_label_column() {
     assert!(lines.all(|l| ["rolls", "slides", "topples"]
         .iter()
         .any(|k| l.ends_with(&format!(",{k}")))));
-    // --label without --output, or --output without --label, is an error
+    let base = ["predict", "--model", "m.json", "--data", "pushes.csv"];
+    // --label alone scores with the model's own output columns
+    let o = afford(&dir, &[&base[..], &["--label", "kind", "--out", "p2.csv"]].concat());
+    assert!(
+        o.status.success() && stderr(&o).contains("class prediction"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(dir.join("p2.csv")).unwrap(), csv);
+    // other columns than the model's are a warning; another count, --output
+    // without --label, or a label that is also a feature are errors
+    let text = std::fs::read_to_string(dir.join("pushes.csv")).unwrap();
+    let (head, rows) = text.split_once('\n').unwrap();
+    std::fs::write(dir.join("renamed.csv"), format!("{}\n{rows}", head.replace('y', "z"))).unwrap();
+    let renamed = [
+        "predict",
+        "--model",
+        "m.json",
+        "--data",
+        "renamed.csv",
+        "--label",
+        "kind",
+    ];
+    let o = afford(&dir, &[&renamed[..], &["--output", "z1..z13"]].concat());
+    assert!(
+        o.status.success() && stderr(&o).contains("warning: --output selects z1"),
+        "{}",
+        stderr(&o)
+    );
     let fails_with = |extra: &[&str], says: &str| {
-        let base = ["predict", "--model", "m.json", "--data", "pushes.csv"];
         let o = afford(&dir, &[&base[..], extra].concat());
         assert!(!o.status.success() && stderr(&o).contains(says), "{}", stderr(&o));
     };
-    fails_with(&["--label", "kind"], "needs --output");
+    fails_with(
+        &["--label", "kind", "--output", "y1..y5", "--out", "p3.csv"],
+        "--output selects 5 column(s)",
+    );
+    assert!(!dir.join("p3.csv").exists(), "nothing is written before the check");
     fails_with(&["--output", "y1..y13"], "give both or neither");
+    fails_with(&["--label", "x1"], "column `x1` is selected twice");
+    let o = afford(
+        &dir,
+        &[
+            "learn",
+            "--data",
+            "pushes.csv",
+            "--input",
+            "x1..x13,kind",
+            "--output",
+            "y1..y13",
+            "--label",
+            "kind",
+        ],
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("column `kind` is selected twice"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -144,9 +195,9 @@ fn learn_defaults_to_the_long_regime_in_samples() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    // ⌈9,900 / 177⌉ = 56 epochs
+    // ⌈9,000 / 177⌉ = 51 epochs
     assert!(
-        stdout(&o).contains("177 training and 21 held-out pairs, 56 epochs (9912 samples)"),
+        stdout(&o).contains("177 training and 21 held-out pairs, 51 epochs (9027 samples)"),
         "{}",
         stdout(&o)
     );
@@ -242,16 +293,15 @@ fn bad_arguments_are_clear_errors() {
             stderr(&o)
         );
     }
-    // --save naming a folder: the error names it, and no temporary file is left
+    // --save naming a folder: the error names it, before any training
     std::fs::create_dir(dir.join("models")).unwrap();
     let o = afford(&dir, &["learn", "--epochs", "1", "--save", "models"]);
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("models: is a folder") && !stderr(&o).contains("tmp-save"),
+        stderr(&o).contains("--save models: is a folder") && stdout(&o).is_empty(),
         "{}",
         stderr(&o)
     );
-    assert!(!dir.join("models.tmp-save").exists());
     // a missing parent folder is made
     let o = afford(&dir, &["learn", "--epochs", "1", "--save", "runs/one/m.json"]);
     assert!(o.status.success(), "{}", stderr(&o));

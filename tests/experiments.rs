@@ -85,14 +85,12 @@ fn shortened_table_7_3_runs_the_svm() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let out = text(&o.stdout);
     assert!(out.contains("SVM") && out.contains("(96±6)"), "{out}");
-    assert!(
-        out.contains("means-300 (1 trial(s) × 10-fold, 2 epoch(s), α = 0.1, as-printed GLVQ step)"),
-        "the printed table names its protocol: {out}"
-    );
-    assert!(
-        out.contains("means-300 (1 trial(s) × 10-fold, 2 epoch(s), α = 0.1, as-printed GLVQ step)"),
-        "the printed table names its protocol: {out}"
-    );
+    let protocol = "means-300 (1 trial(s) × 10-fold, 10 prototypes, 2 epoch(s), α = 0.1, as-printed GLVQ step)";
+    assert!(out.contains(protocol), "the printed table names its protocol: {out}");
+    for f in ["table.txt", "table.md"] {
+        let t = std::fs::read_to_string(dir.join("out/table-7.3").join(f)).unwrap();
+        assert!(t.lines().next().unwrap().contains(protocol), "{f}: {t}");
+    }
     let csv = std::fs::read_to_string(dir.join("out/table-7.3/results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
 }
@@ -153,9 +151,32 @@ fn cv_on_a_users_csv() {
     let o = cv(&["--regimes", "means-1", "--prototypes", "4", "--out", "out/small"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stdout).contains("4 prototypes"), "{}", text(&o.stdout));
-    let o = cv(&["--prototypes", "1"]);
-    let e = text(&o.stderr);
-    assert!(!o.status.success() && e.contains("1 prototype(s) for 2 classes"), "{e}");
+    let md = std::fs::read_to_string(dir.join("out/small/table.md")).unwrap();
+    assert!(md.contains("2-fold, 4 prototypes, 1 epoch(s)"), "{md}");
+    for (n, says) in [
+        ("1", "has 2 classes"),
+        ("0", "must be in 1..="),
+        ("70000", "must be in 1..="),
+    ] {
+        let o = cv(&["--prototypes", n]);
+        let e = text(&o.stderr);
+        assert!(
+            !o.status.success() && e.contains(&format!("--prototypes {n}: ")) && e.contains(says),
+            "{e}"
+        );
+    }
+    let o = afford(&dir, &["cv", "--data", "small.csv", "--label", "kind", "--folds", "1"]);
+    assert!(
+        text(&o.stderr).contains("--folds 1: needs at least 2"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = afford(&dir, &["cv", "--data", "small.csv", "--label", "kind", "--trials", "0"]);
+    assert!(
+        text(&o.stderr).contains("--trials 0: must be at least 1"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]

@@ -115,7 +115,8 @@ fn perceive_reads_pushed_trials_of_both_rigs() {
 
     // The same trial folders reached again — the same folder twice (spelt
     // differently) and a trial inside it — are perceived once each, in the
-    // order first given, with a note per repeat.
+    // order first given, with a note per repeat naming the --frames it came
+    // from and the earlier --frames that already included it.
     let o = afford(
         &dir,
         &[
@@ -137,14 +138,14 @@ fn perceive_reads_pushed_trials_of_both_rigs() {
         err.contains("note: --frames ./trials/ is the same folder as --frames trials; perceived once"),
         "{err}"
     );
-    let can = Path::new("trials").join("katana-can");
     assert!(
-        err.contains(&format!(
-            "note: trial folder trials/katana-can is the same folder as {}; perceived once",
-            can.display()
-        )),
+        err.contains(
+            "note: trials/katana-can (from --frames trials/katana-can) is already included by \
+             --frames trials; perceived once"
+        ),
         "{err}"
     );
+    assert_eq!(err.matches("note:").count(), 2, "one note per repeat: {err}");
     for rig in ["katana", "kuka"] {
         let again = std::fs::read_to_string(dir.join(format!("again/features-{rig}.csv"))).unwrap();
         let first = std::fs::read_to_string(dir.join(format!("perceived/features-{rig}.csv"))).unwrap();
@@ -209,6 +210,22 @@ fn perceive_reports_failures_per_trial() {
     assert!(failures.starts_with("trial,error\nbroken,"), "{failures}");
     assert_eq!(failures.lines().count(), 2, "{failures}");
     assert!(failures.contains("before"), "{failures}");
+    // Reached again through its parent, spelt differently: the note names
+    // the earlier spelling too.
+    let o = afford(
+        &dir,
+        &["perceive", "--frames", "broken", "--frames", ".", "--out", "p2"],
+    );
+    assert!(stdout(&o).contains("0 trial(s) perceived, 1 failed"), "{}", stdout(&o));
+    let again = Path::new(".").join("broken");
+    assert!(
+        stderr(&o).contains(&format!(
+            "note: {} (from --frames .) is already included by --frames broken (as broken); perceived once",
+            again.display()
+        )),
+        "{}",
+        stderr(&o)
+    );
     let o = afford(&dir, &["perceive", "--frames", "nowhere"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("nowhere"), "{}", stderr(&o));

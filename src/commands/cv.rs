@@ -59,10 +59,30 @@ pub struct CvArgs {
     pub quiet: bool,
 }
 
+/// The most prototypes a codebook holds (`afford_learner::lattice::Lattice`).
+const MAX_PROTOTYPES: usize = 1 << 16;
+
 /// Runs `afford cv`.
 pub fn run(a: CvArgs) -> Result<(), CliError> {
     set_threads(a.threads)?;
+    if a.folds < 2 {
+        return Err(CliError::Usage(format!("--folds {}: needs at least 2", a.folds)));
+    }
+    if !(1..=MAX_PROTOTYPES).contains(&a.prototypes) {
+        return Err(CliError::Usage(format!(
+            "--prototypes {}: must be in 1..={MAX_PROTOTYPES}",
+            a.prototypes
+        )));
+    }
     let data = Dataset::from_csv(&a.data, &a.label)?;
+    if a.prototypes < data.classes() {
+        return Err(CliError::Usage(format!(
+            "--prototypes {}: {} has {} classes, and every class needs at least one prototype",
+            a.prototypes,
+            a.data.display(),
+            data.classes()
+        )));
+    }
     let opts = Options {
         out: a.out,
         seed: a.seed,
@@ -88,6 +108,6 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
         a.prototypes,
         reproduce::render_7_2(&report),
         opts.out.join("{results.csv,results.json,table.txt,table.md}").display()
-    ));
+    ))?;
     Ok(())
 }

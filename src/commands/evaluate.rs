@@ -8,10 +8,11 @@ use afford_experiments::online::{
     append_line, check_findings, end_table, run_and_write, DualView, FigureSet, Finding, GridLearner, OnlineProtocol,
     OnlineResult, Preset, Rates,
 };
+use afford_experiments::ExperimentError;
 
+use super::emit;
 use super::reproduce::{command_line, parse_glvq_gradient, progress_bar, set_threads, ReproduceArgs, Which};
 use super::CliError;
-use super::{check_switch, emit};
 use afford_learner::lvq::GlvqGradient;
 
 /// Arguments of `afford evaluate`.
@@ -109,12 +110,6 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
             return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
         }
     }
-    check_switch(a.switch)?;
-    if let Some(alpha) = a.alpha {
-        if !(alpha > 0.0 && alpha <= 1.0) {
-            return Err(CliError::Usage(format!("--alpha {alpha}: must be in (0, 1]")));
-        }
-    }
     let per_epoch = (data.len() - data.len().div_ceil(a.folds)) as u64;
     let planned = per_epoch * a.epochs as u64;
     let protocol = OnlineProtocol {
@@ -134,6 +129,14 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
         glvq_gradient: a.glvq_gradient,
         seed: a.seed,
     };
+    protocol.rates.check().map_err(|e| match e {
+        ExperimentError::BadRate {
+            field: field @ ("switch" | "alpha"),
+            value,
+            range,
+        } => CliError::Usage(format!("--{field} {value}: must be {range}")),
+        e => e.into(),
+    })?;
     let pb = progress_bar(a.quiet);
     let w = run_and_write(
         &a.out,
@@ -146,7 +149,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
     )?;
     pb.finish_and_clear();
     append_line(&a.out.join("commands.txt"), &command_line())?;
-    emit(&report(&data.name, &w.result, w.files.len(), &a.out));
+    emit(&report(&data.name, &w.result, w.files.len(), &a.out))?;
     Ok(())
 }
 
@@ -242,7 +245,7 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
         let w = run_and_write(&out, &p.tag, &p.data, &p.learners, &p.protocol, p.figures, &pb)?;
         pb.finish_and_clear();
         let part = report(&p.tag, &w.result, w.files.len(), &out);
-        emit(&part);
+        emit(&part)?;
         text.push_str(&format!("## {}\n\n{part}", p.tag));
         results.push((p.tag, w.result));
     }
@@ -271,6 +274,6 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     emit(&format!(
         "Findings of Sec. 7.2\n{md}wrote {}\n",
         out.join("summary.md").display()
-    ));
+    ))?;
     Ok(())
 }

@@ -10,8 +10,6 @@ use afford_learner::meta::ValidityIndex;
 use afford_learner::prelude::*;
 use afford_learner::relevance::RelevanceRule;
 use afford_relevance::any::AnyRule;
-use afford_relevance::fc2::Fc2;
-use afford_relevance::grlvq::Grlvq;
 use afford_relevance::rlvq::Rlvq;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
@@ -49,13 +47,14 @@ pub struct LearnArgs {
     /// "<=>" work too).
     #[arg(long, default_value = "SSLVQ")]
     pub learner: String,
-    /// Relevance learning rate β of SSRLVQ1 and SSGRLVQ (Eqs. 5.1–5.3);
-    /// FC2 needs none.
-    #[arg(long, default_value_t = 0.1)]
-    pub beta: f64,
+    /// Relevance learning rate β of SSRLVQ1 and SSGRLVQ (Eqs. 5.1–5.3), in
+    /// (0, 1) [default: 0.1, Sec. 7.2.3.1]; the other learners take none.
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<f64>,
     /// Passes over the training split [default: the thesis's long regime
-    /// (Sec. 7.2.3.1), 100 epochs of its 99 pairs, as about 9,900 samples:
-    /// 100 epochs for up to 99 training pairs, fewer for more, at least 1].
+    /// (Sec. 7.2.3.1) as a number of samples, 100 epochs of about 90
+    /// training pairs: 100 epochs for up to 90 training pairs, fewer for
+    /// more, at least 1].
     #[arg(long)]
     pub epochs: Option<usize>,
     /// Fraction of the run, in (0, 1), after which the input view switches
@@ -93,16 +92,17 @@ pub struct LearnArgs {
     pub save: PathBuf,
 }
 
-/// Samples seen in the thesis's long regime: 100 epochs of the 99-pair
-/// three-class set (Sec. 7.2.3.1).
-const LONG_REGIME_SAMPLES: usize = 100 * 99;
+/// Samples seen in the thesis's long regime (Sec. 7.2.3.1): 100 epochs of
+/// the about 90 training pairs of each fold of its 10-fold cross-validation
+/// of the 99-pair three-class set.
+const LONG_REGIME_SAMPLES: usize = 100 * 90;
 
 /// The default number of epochs for `train` training pairs: the thesis's
 /// long regime as a number of samples, at most its 100 epochs. Measured in
 /// epochs alone, a larger data set would be trained for many more samples,
 /// and self-supervised LVQ with a constant rate is not stationary over
-/// long runs (docs/kstar.md): on 810 pairs, 100 epochs (81,000 samples)
-/// pushed every input prototype out of the data.
+/// long runs (docs/kstar.md): on 1,782 training pairs, 100 epochs put
+/// every input prototype out of the data.
 pub fn default_epochs(train: usize) -> usize {
     LONG_REGIME_SAMPLES.div_ceil(train.max(1)).clamp(1, 100)
 }
@@ -111,9 +111,9 @@ pub fn default_epochs(train: usize) -> usize {
 /// feature range) an input prototype must be to count as having left it.
 const FAR_OUT_MARGIN: f64 = 0.5;
 
-/// The self-supervised learner `--learner` names, and its training-time
-/// relevance rule (with `--beta`), if any.
-fn parse_learner(a: &LearnArgs, input_dim: usize) -> Result<(LearnerKind, Option<AnyRule>), CliError> {
+/// The self-supervised learner `--learner` names and its training-time
+/// relevance (Sec. 5.3.1), with `--beta` checked against it.
+fn parse_learner(a: &LearnArgs) -> Result<(LearnerKind, SsRelevance), CliError> {
     let (kind, relevance) = match GridLearner::parse(&a.learner)? {
         GridLearner::SelfSupervised { kind, relevance } => (kind, relevance),
         GridLearner::Supervised(k) => {
@@ -124,22 +124,30 @@ fn parse_learner(a: &LearnArgs, input_dim: usize) -> Result<(LearnerKind, Option
             )))
         }
     };
-    let prototypes = a.rows * a.cols;
-    let rule = match relevance {
-        SsRelevance::None => None,
-        SsRelevance::Rlvq => Some(AnyRule::Rlvq(Rlvq { beta: a.beta })),
-        SsRelevance::Grlvq => Some(AnyRule::Grlvq(Grlvq { beta: a.beta })),
-        SsRelevance::Fc2 => Some(AnyRule::Fc2(Fc2::self_supervised(prototypes, input_dim))),
-    };
-    if let Some(r) = &rule {
-        r.check()
-            .map_err(|m| CliError::Usage(format!("--beta {}: {m}", a.beta)))?;
+    match (a.beta, relevance.takes_beta()) {
+        (Some(beta), false) => {
+            return Err(CliError::Usage(format!(
+                "--beta {beta}: {} has no relevance learning rate (only SSRLVQ1 and SSGRLVQ do)",
+                a.learner
+            )))
+        }
+        (Some(beta), true) => Rlvq { beta }
+            .check()
+            .map_err(|m| CliError::Usage(format!("--beta {beta}: {m}")))?,
+        (None, _) => {}
     }
-    Ok((kind, rule))
+    Ok((kind, relevance))
 }
 
-fn check_args(a: &LearnArgs) -> Result<(), CliError> {
-    GridLearner::parse(&a.learner)?;
+/// Checks every argument before any data is read or trained on.
+fn check_args(a: &LearnArgs) -> Result<(LearnerKind, SsRelevance), CliError> {
+    let learner = parse_learner(a)?;
+    if a.save.is_dir() {
+        return Err(CliError::Usage(format!(
+            "--save {}: is a folder; give a file name such as model.json",
+            a.save.display()
+        )));
+    }
     if a.epochs == Some(0) {
         return Err(CliError::Usage("--epochs 0: must be at least 1".into()));
     }
@@ -149,11 +157,20 @@ fn check_args(a: &LearnArgs) -> Result<(), CliError> {
             return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
         }
     }
-    if a.rows * a.cols < 2 {
-        return Err(CliError::Usage(format!(
-            "--rows {} --cols {}: a codebook needs at least 2 prototypes",
-            a.rows, a.cols
-        )));
+    match a.rows.checked_mul(a.cols) {
+        Some(m) if m >= 2 => {}
+        _ => {
+            return Err(CliError::Usage(format!(
+                "--rows {} --cols {}: a codebook needs at least 2 prototypes{}",
+                a.rows,
+                a.cols,
+                if a.rows.checked_mul(a.cols).is_none() {
+                    " and fewer than that"
+                } else {
+                    ""
+                }
+            )))
+        }
     }
     if !(0.0..1.0).contains(&a.test_fraction) {
         return Err(CliError::Usage(format!(
@@ -161,13 +178,13 @@ fn check_args(a: &LearnArgs) -> Result<(), CliError> {
             a.test_fraction
         )));
     }
-    Ok(())
+    Ok(learner)
 }
 
 /// Runs `afford learn`.
 pub fn run(a: LearnArgs) -> Result<(), CliError> {
-    check_args(&a)?;
-    let data = a.data.load(a.seed, true, &[])?;
+    let (kind, relevance) = check_args(&a)?;
+    let data = a.data.load(a.seed, true, &[], &[])?;
     if data.inputs.len() != data.outputs.len() || data.inputs.is_empty() {
         return Err(CliError::Usage(
             "the input and output views must have the same, non-zero number of rows".into(),
@@ -198,9 +215,11 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         );
     }
     let epochs = a.epochs.unwrap_or_else(|| default_epochs(train.len()));
-    let planned = (epochs * train.len()) as u64;
+    let planned = epochs
+        .checked_mul(train.len())
+        .and_then(|p| u64::try_from(p).ok())
+        .ok_or_else(|| CliError::Usage(format!("--epochs {epochs}: too many samples to count")))?;
     let (nin, nout) = (data.inputs[0].len(), data.outputs[0].len());
-    let (kind, rule) = parse_learner(&a, nin)?;
     let mut params = LearnerParams::thesis(kind, nin, nout, planned).with_switch(PhaseSwitch::AtFraction {
         fraction: a.switch,
         planned,
@@ -234,15 +253,16 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
     if !a.fixed_output_metric {
         params = params.with_output_relevance(train.len().max(1) as u64);
     }
+    let rule = relevance.rule(a.beta.unwrap_or(0.1), a.rows * a.cols, nin);
     match rule {
-        None => train_and_report(SelfSupervisedLearner::new(params)?, &a, &data, &train, &test, epochs),
-        Some(r) => train_and_report(
-            SelfSupervisedLearner::with_relevance(params, r)?,
+        AnyRule::None => train_and_report(SelfSupervisedLearner::new(params)?, &a, &data, &train, &test, planned),
+        rule => train_and_report(
+            SelfSupervisedLearner::with_relevance(params, rule)?,
             &a,
             &data,
             &train,
             &test,
-            epochs,
+            planned,
         ),
     }
 }
@@ -255,9 +275,9 @@ fn train_and_report<R: RelevanceRule>(
     data: &ViewData,
     train: &[usize],
     test: &[usize],
-    epochs: usize,
+    planned: u64,
 ) -> Result<(), CliError> {
-    let planned = (epochs * train.len()) as u64;
+    let epochs = (planned / train.len() as u64) as usize;
     let bar = ProgressBar::new(planned);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} samples ({per_sec}, eta {eta})")
@@ -284,7 +304,7 @@ fn train_and_report<R: RelevanceRule>(
         ..Default::default()
     })?;
     report(&learner, &classifier, data, train, test, epochs)?;
-    outln!("saved     {}", a.save.display());
+    outln!("saved     {}", a.save.display())?;
     warn_if_far_out(&learner, data, train)?;
     Ok(())
 }
@@ -341,7 +361,7 @@ fn report<R: RelevanceRule>(
         p.input.shape,
         p.input.dim,
         p.output.dim
-    );
+    )?;
     outln!(
         "data      {}: {} training and {} held-out pairs, {} epoch{} ({} samples)",
         data.source,
@@ -350,14 +370,14 @@ fn report<R: RelevanceRule>(
         epochs,
         if epochs == 1 { "" } else { "s" },
         learner.step()
-    );
+    )?;
     let votes: Vec<String> = c
         .meta_clustering()
         .votes
         .iter()
         .map(|(i, k)| format!("{} {k}", index_name(*i)))
         .collect();
-    outln!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "));
+    outln!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "))?;
     let k = c.k_star();
     let mut samples = vec![0usize; k];
     for &i in train {
@@ -384,13 +404,13 @@ fn report<R: RelevanceRule>(
         } else {
             ""
         }
-    );
+    )?;
     for l in 0..k {
         let gt = truth
             .as_ref()
             .map(|t| t[l].map_or("—".to_string(), |g| data.label_names[g].clone()))
             .unwrap_or_default();
-        outln!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt);
+        outln!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt)?;
     }
     if let (Some(l), false) = (&data.labels, test.is_empty()) {
         let pick = |rows: &[usize], v: &Vec<Vec<f64>>| rows.iter().map(|&i| v[i].clone()).collect::<Vec<_>>();
@@ -407,7 +427,7 @@ fn report<R: RelevanceRule>(
             100.0 * s.discovery,
             100.0 * s.prediction,
             test.len()
-        );
+        )?;
     }
     Ok(())
 }
@@ -418,14 +438,15 @@ mod tests {
 
     #[test]
     fn default_epochs_are_the_long_regime_in_samples() {
-        // the thesis's 99 pairs and fewer: its 100 epochs
+        // a training fold of the thesis's 99 pairs and fewer: its 100 epochs
         assert_eq!(default_epochs(89), 100);
-        assert_eq!(default_epochs(99), 100);
+        assert_eq!(default_epochs(90), 100);
         assert_eq!(default_epochs(0), 100);
-        // more: about 9,900 samples, rounded up to whole epochs
-        assert_eq!(default_epochs(100), 99);
-        assert_eq!(default_epochs(810), 13);
-        assert_eq!(default_epochs(9_900), 1);
+        // more: about 9,000 samples, rounded up to whole epochs
+        assert_eq!(default_epochs(91), 99);
+        assert_eq!(default_epochs(100), 90);
+        assert_eq!(default_epochs(810), 12);
+        assert_eq!(default_epochs(9_000), 1);
         assert_eq!(default_epochs(1_000_000), 1);
     }
 }

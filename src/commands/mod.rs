@@ -1,15 +1,24 @@
 //! One module per subcommand.
 
-/// Writes to standard output, ignoring a closed pipe (`afford … | head`):
-/// the reader has stopped listening, which is not the command's failure.
-pub fn emit(text: &str) {
+/// Writes to standard output. A closed pipe (`afford … | head`) is not an
+/// error: the reader has stopped listening, and the command goes on (its
+/// files and the rest of its report still get written). Any other write
+/// error is.
+pub fn emit(text: &str) -> Result<(), CliError> {
     use std::io::Write;
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Write {
+            path: "standard output".into(),
+            message: e.to_string(),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// `println!` through [`emit`] for the subcommands (declared before their
-/// modules, so in scope in all of them): a closed pipe ends the output quietly
-/// instead of panicking.
+/// modules, so in scope in all of them), returning its `Result`: a closed
+/// pipe ends the output quietly instead of panicking.
 macro_rules! outln {
     ($($arg:tt)*) => {
         $crate::commands::emit(&format!("{}\n", format_args!($($arg)*)))
@@ -35,6 +44,16 @@ pub fn check_switch(switch: f64) -> Result<(), CliError> {
             "--switch {switch}: must be in (0, 1), the fraction of the run after which the input view \
              leaves SOM"
         )))
+    }
+}
+
+/// A CSV field: quoted (with inner quotes doubled) when it holds a comma,
+/// a quote or a line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
     }
 }
 

@@ -10,7 +10,7 @@ use afford_perception::cloud::{write_ply, PlyFormat};
 use afford_perception::perceive::{mask_image, perceive_trial, PerceiveParams, Rig, TrialPerception};
 use afford_perception::trial_folder::TrialFolder;
 
-use super::CliError;
+use super::{csv_field, CliError};
 
 /// Arguments of `afford perceive`.
 #[derive(Debug, clap::Args)]
@@ -79,7 +79,9 @@ fn trial_name(dir: &Path, canonical: &Path) -> String {
 /// output folder: that is an error naming them, before any work starts.
 fn trial_folders(dirs: &[PathBuf]) -> Result<Vec<Trial>, CliError> {
     let mut args_seen: HashMap<PathBuf, &Path> = HashMap::new();
-    let mut seen: HashMap<PathBuf, PathBuf> = HashMap::new();
+    // Each trial's canonical path: its folder as first reached, and the
+    // --frames argument it was reached from.
+    let mut seen: HashMap<PathBuf, (PathBuf, &Path)> = HashMap::new();
     let mut trials: Vec<Trial> = Vec::new();
     for d in dirs {
         let canonical_d = canonical(d)?;
@@ -112,15 +114,23 @@ fn trial_folders(dirs: &[PathBuf]) -> Result<Vec<Trial>, CliError> {
         };
         for dir in found {
             let c = canonical(&dir)?;
-            if let Some(first) = seen.get(&c) {
+            if let Some((first_dir, first_arg)) = seen.get(&c) {
+                // Name the earlier folder too when it was spelt differently
+                // (through a symlink, or `./`).
+                let as_first = if first_dir == &dir {
+                    String::new()
+                } else {
+                    format!(" (as {})", first_dir.display())
+                };
                 eprintln!(
-                    "note: trial folder {} is the same folder as {}; perceived once",
+                    "note: {} (from --frames {}) is already included by --frames {}{as_first}; perceived once",
                     dir.display(),
-                    first.display()
+                    d.display(),
+                    first_arg.display()
                 );
                 continue;
             }
-            seen.insert(c.clone(), dir.clone());
+            seen.insert(c.clone(), (dir.clone(), d));
             trials.push(Trial {
                 name: trial_name(&dir, &c),
                 dir,
@@ -161,14 +171,6 @@ fn append_row(path: &Path, header: &str, row: &str) -> Result<(), CliError> {
         writeln!(f, "{header}").map_err(|e| write_err(path, e))?;
     }
     writeln!(f, "{row}").map_err(|e| write_err(path, e))
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 fn write_trial_outputs(dir: &Path, p: &TrialPerception) -> Result<(), CliError> {
@@ -264,7 +266,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
                     p.effect_features.len(),
                     p.contact_frame,
                     p.before.object.len()
-                );
+                )?;
                 ok += 1;
             }
             Err(e) => {
@@ -281,7 +283,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
     outln!(
         "{ok} trial(s) perceived, {failed} failed; results in {}",
         a.out.display()
-    );
+    )?;
     if ok == 0 {
         return Err(CliError::Usage(format!(
             "no trial could be perceived (see {})",

@@ -8,7 +8,7 @@ use afford_learner::prelude::*;
 use afford_learner::relevance::{NoRelevance, RelevanceRule};
 use afford_relevance::any::AnyRule;
 
-use super::CliError;
+use super::{csv_field, CliError};
 use crate::data::DataArgs;
 
 /// Arguments of `afford predict`.
@@ -41,15 +41,46 @@ pub fn run(a: PredictArgs) -> Result<(), CliError> {
 }
 
 fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &PredictArgs) -> Result<(), CliError> {
-    let data = a.data.load(a.seed, false, &learner.params().input.names)?;
+    let (input, output) = (&learner.params().input, &learner.params().output);
+    let data = a.data.load(a.seed, false, &input.names, &output.names)?;
+    // the views must have the model's number of features, before anything is written
+    for (flag, rows, names, view) in [
+        ("--input", &data.inputs, &data.input_names, input),
+        ("--output", &data.outputs, &data.output_names, output),
+    ] {
+        if let Some(row) = rows.first() {
+            if row.len() != view.dim {
+                return Err(CliError::Usage(format!(
+                    "{flag} selects {} column(s) of {}; the model's {} view has {} feature(s){}",
+                    row.len(),
+                    data.source,
+                    &flag[2..],
+                    view.dim,
+                    if view.names.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", view.names.join(", "))
+                    }
+                )));
+            }
+            if !view.names.is_empty() && names != &view.names {
+                eprintln!(
+                    "warning: {flag} selects {}; the model's {} view was trained on {}",
+                    names.join(", "),
+                    &flag[2..],
+                    view.names.join(", ")
+                );
+            }
+        }
+    }
     let c = learner.classifier(ClassifierParams {
         culling: a.culling,
         ..Default::default()
     })?;
     if data.labels.is_some() && data.outputs.is_empty() {
         return Err(CliError::Usage(
-            "--label scores the predictions and needs --output COLUMNS as well: the output view decides \
-             each row's true class (Sec. 7.2.2)"
+            "--label scores the predictions and needs --output COLUMNS as well (the model names no output \
+             columns): the output view decides each row's true class (Sec. 7.2.2)"
                 .into(),
         ));
     }
@@ -104,8 +135,8 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
             );
         }
         None => match std::io::stdout().write_all(text.as_bytes()) {
-            // the reader stopped listening (`afford predict | head`)
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            // the reader stopped listening (`afford predict | head`); the score still follows
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
             r => r.map_err(|e| CliError::Write {
                 path: "standard output".into(),
                 message: e.to_string(),
@@ -124,15 +155,6 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         );
     }
     Ok(())
-}
-
-/// A CSV field: quoted when it holds a comma, a quote or a line break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 #[cfg(test)]

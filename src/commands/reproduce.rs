@@ -183,12 +183,18 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
             reproduce::render_7_3(&report)
         )
     };
-    emit(&text);
+    emit(&text)?;
     emit(&format!(
         "wrote {} in {:.1} s\n",
-        opts.out.join("results.{csv,json}").display(),
+        opts.out
+            .join(if table_7_2 {
+                "{results.csv,results.json,table.txt,table.md,figures/}"
+            } else {
+                "{results.csv,results.json,table.txt,table.md}"
+            })
+            .display(),
         start.elapsed().as_secs_f64()
-    ));
+    ))?;
     Ok(())
 }
 

@@ -84,7 +84,7 @@ pub fn render(a: RenderArgs) -> Result<(), CliError> {
         pre.truth.pose,
         a.rig.out.display(),
         files.len()
-    );
+    )?;
     Ok(())
 }
 
@@ -118,7 +118,7 @@ pub fn push(a: PushArgs) -> Result<(), CliError> {
         trial.sensors.video.len(),
         trial.truth.ground.steps.len(),
         outcome
-    );
+    )?;
     match outcome {
         Outcome::Completed => Ok(()),
         other => Err(CliError::Usage(format!(

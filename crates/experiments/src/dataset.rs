@@ -285,8 +285,8 @@ impl Dataset {
 
     /// Any labelled CSV file with a header row: `label_column` (a header
     /// name or a 0-based index) holds the class (any text); every other
-    /// column must be numeric (empty, `NA`, `NaN` and `?` cells are
-    /// missing values). Classes are numbered in sorted order of their names.
+    /// column must be numeric (missing values as [`Table::numeric`] reads
+    /// them: empty, `?`, `NA` or `NaN` in any case). Classes are numbered in sorted order of their names.
     pub fn from_csv(path: impl AsRef<Path>, label_column: &str) -> Result<Dataset> {
         let path = path.as_ref();
         let table = Table::read(path)?;

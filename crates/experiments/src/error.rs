@@ -34,6 +34,18 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
+    /// A learning rate or the phase switch of [`crate::online::Rates`]
+    /// outside its domain, named by its field (a command line maps the
+    /// field to its flag).
+    #[error("{field} = {value}: must be {range}")]
+    BadRate {
+        /// The field: `switch`, `alpha`, `supervised alpha` or `beta`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Its domain, e.g. `in (0, 1)`.
+        range: &'static str,
+    },
     /// An unknown name (dataset, learner, regime) or an out-of-range option.
     #[error("{0}")]
     Usage(String),

@@ -449,7 +449,7 @@ fn initial_codebook(
                         message: format!(
                             "class `{}` has {n} sample(s) in a training fold, fewer than its {k} prototype(s) \
                              for class-cluster-mean initialisation (the {m} prototypes are shared among \
-                             {classes} classes); use fewer --folds or only random-initialisation regimes",
+                             {classes} classes); use fewer --prototypes or --folds, or only random-initialisation regimes",
                             data.class_names.get(c).map_or("?", String::as_str)
                         ),
                     });

@@ -162,10 +162,10 @@ fn override_regime(mut r: Regime, opts: &Options) -> Regime {
 }
 
 fn check_counts(opts: &Options) -> Result<()> {
-    if opts.trials == Some(0) || opts.epochs == Some(0) {
-        return Err(ExperimentError::Usage(
-            "--trials and --epochs must be at least 1".into(),
-        ));
+    for (flag, v) in [("--trials", opts.trials), ("--epochs", opts.epochs)] {
+        if v == Some(0) {
+            return Err(ExperimentError::Usage(format!("{flag} 0: must be at least 1")));
+        }
     }
     Ok(())
 }
@@ -245,10 +245,11 @@ pub fn render_7_2(report: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "{} — ours: {} trial(s) × {}-fold, {} epoch(s), {} GLVQ step{thesis}",
+            "{} — ours: {} trial(s) × {}-fold, {} prototypes, {} epoch(s), {} GLVQ step{thesis}",
             r.title,
             r.trials,
             report.protocol.folds,
+            report.protocol.prototypes,
             r.epochs,
             report.protocol.glvq_gradient.name()
         );
@@ -323,11 +324,12 @@ pub fn markdown_7_2(report: &Report) -> String {
         }
         let _ = writeln!(
             s,
-            "\n### {} (`{}`: {} trial(s) × {}-fold, {} epoch(s), α = {}, β = {}, {} GLVQ step)\n",
+            "\n### {} (`{}`: {} trial(s) × {}-fold, {} prototypes, {} epoch(s), α = {}, β = {}, {} GLVQ step)\n",
             r.title,
             r.id,
             r.trials,
             report.protocol.folds,
+            report.protocol.prototypes,
             r.epochs,
             r.alpha,
             r.beta,
@@ -466,10 +468,11 @@ fn figure_7_1(report: &Report, data: &Dataset, dir: &Path) -> Result<()> {
 fn protocol_line_7_3(report: &Report) -> String {
     let lvq = report.regimes.first().map_or(String::new(), |r| {
         format!(
-            "FC1GLVQ, FC2GLVQ: {} ({} trial(s) × {}-fold, {} epoch(s), α = {}, {} GLVQ step); ",
+            "FC1GLVQ, FC2GLVQ: {} ({} trial(s) × {}-fold, {} prototypes, {} epoch(s), α = {}, {} GLVQ step); ",
             r.id,
             r.trials,
             report.protocol.folds,
+            report.protocol.prototypes,
             r.epochs,
             r.alpha,
             report.protocol.glvq_gradient.name()

@@ -70,6 +70,31 @@ pub enum DataError {
         /// The header, comma-separated.
         available: String,
     },
+    /// An empty column reference. An unnamed (empty) header cell is never
+    /// selected by it; such a column has only its index.
+    #[error(
+        "{path}: empty column reference; name a column or give its 0-based index \
+         (an unnamed column has only its index)"
+    )]
+    EmptyColumn {
+        /// The file.
+        path: String,
+    },
+    /// A column range with an empty start or end (`..b`, `a..`, `-3`, `3-`).
+    #[error(
+        "{path}: column range `{reference}` has no {}; a range needs both ends (`a..b`, `3-7`)",
+        missing_ends(*.no_start, *.no_end)
+    )]
+    OpenRange {
+        /// The file.
+        path: String,
+        /// The range as given.
+        reference: String,
+        /// Whether the start is empty.
+        no_start: bool,
+        /// Whether the end is empty.
+        no_end: bool,
+    },
     /// A column range whose end comes before its start (`O9a..O1a`, `5-3`).
     #[error(
         "{path}: column range `{reference}` is reversed: its end `{end}` (#{end_index}) comes before \
@@ -245,8 +270,14 @@ impl Table {
     /// Resolves one column reference: a header name or, if no header has
     /// that name, a 0-based index. Names come first: with the header
     /// `2,0,1`, the reference `0` is the column *named* "0" (index 1).
+    /// An empty reference is an error, not a match for an unnamed column.
     pub fn column(&self, reference: &str) -> Result<usize, DataError> {
         let r = reference.trim();
+        if r.is_empty() {
+            return Err(DataError::EmptyColumn {
+                path: self.source.clone(),
+            });
+        }
         if let Some(i) = self.headers.iter().position(|h| h == r) {
             return Ok(i);
         }
@@ -265,7 +296,9 @@ impl Table {
     /// themselves numbers the names win: with the header `2,0,1`, `0` is
     /// the column named "0" (index 1) and `2..1` is indices 0 to 2.
     /// An item that is a header name in full (`x-1`) is that column, not
-    /// a range. A range whose end comes before its start is an error.
+    /// a range. A range with an empty start or end (`..b`, `3-`), or whose
+    /// end comes before its start, is an error; so is a selection with no
+    /// items.
     pub fn columns(&self, selection: &ColumnSelection) -> Result<Vec<usize>, DataError> {
         let mut out = Vec::new();
         for item in selection.0.split(',').map(str::trim).filter(|s| !s.is_empty()) {
@@ -276,14 +309,23 @@ impl Table {
             let range = item.split_once("..").or_else(|| item.split_once('-'));
             match range {
                 Some((start, end)) => {
+                    let (start, end) = (start.trim(), end.trim());
+                    if start.is_empty() || end.is_empty() {
+                        return Err(DataError::OpenRange {
+                            path: self.source.clone(),
+                            reference: item.to_string(),
+                            no_start: start.is_empty(),
+                            no_end: end.is_empty(),
+                        });
+                    }
                     let (a, b) = (self.column(start)?, self.column(end)?);
                     if a > b {
                         return Err(DataError::ReversedRange {
                             path: self.source.clone(),
                             reference: item.to_string(),
-                            start: start.trim().to_string(),
+                            start: start.to_string(),
                             start_index: a,
-                            end: end.trim().to_string(),
+                            end: end.to_string(),
                             end_index: b,
                         });
                     }
@@ -293,13 +335,17 @@ impl Table {
             }
         }
         if out.is_empty() {
-            return Err(self.no_such(&selection.0));
+            // Every item was empty (`""`, `" , "`).
+            return Err(DataError::EmptyColumn {
+                path: self.source.clone(),
+            });
         }
         Ok(out)
     }
 
-    /// The selected columns as numbers, one row per table row. Empty
-    /// cells and `NaN`, `NA`, `?` are missing values (NaN).
+    /// The selected columns as numbers, one row per table row. Missing
+    /// values (NaN) are empty cells, `?`, and `NA`, `NaN` or `-nan` in any
+    /// case (see [`is_missing`]); an explicit infinity is an error.
     pub fn numeric(&self, columns: &[usize]) -> Result<Vec<Vec<f64>>, DataError> {
         self.rows
             .iter()
@@ -309,13 +355,13 @@ impl Table {
                     .iter()
                     .map(|&c| {
                         let cell = row[c].as_str();
-                        if cell.is_empty() || matches!(cell, "NaN" | "nan" | "NA" | "?") {
+                        if is_missing(cell) {
                             return Ok(f64::NAN);
                         }
                         match cell.parse::<f64>() {
                             Ok(v) if v.is_finite() => Ok(v),
                             // `parse` rounds a too-large magnitude to ±inf.
-                            Ok(_) if !spells_inf_or_nan(cell) => Err(DataError::OutOfRange {
+                            Ok(_) if !spells_inf(cell) => Err(DataError::OutOfRange {
                                 path: self.source.clone(),
                                 line,
                                 column: self.headers[c].clone(),
@@ -430,11 +476,28 @@ fn csv_error(source: &str, e: csv::Error, headers: Option<&[String]>, index: &mu
     }
 }
 
-/// Whether a cell spells infinity or NaN explicitly (`inf`, `-Infinity`,
-/// `NAN`…), rather than being a finite-looking number too large for f64.
-fn spells_inf_or_nan(cell: &str) -> bool {
+/// Whether a (trimmed) cell is a missing value: empty, `?`, `NA` in any
+/// case, or `NaN` in any case with an optional sign (`nan`, `NAN`, `-nan`,
+/// as other tools write it).
+fn is_missing(cell: &str) -> bool {
+    let unsigned = cell.strip_prefix(['+', '-']).unwrap_or(cell);
+    cell.is_empty() || cell == "?" || cell.eq_ignore_ascii_case("na") || unsigned.eq_ignore_ascii_case("nan")
+}
+
+/// Whether a cell spells infinity explicitly (`inf`, `-Infinity`, `+INF`),
+/// rather than being a finite-looking number too large for f64.
+fn spells_inf(cell: &str) -> bool {
     let t = cell.strip_prefix(['+', '-']).unwrap_or(cell).to_ascii_lowercase();
-    matches!(t.as_str(), "inf" | "infinity" | "nan")
+    matches!(t.as_str(), "inf" | "infinity")
+}
+
+/// Which ends an open column range lacks, for its error message.
+fn missing_ends(no_start: bool, no_end: bool) -> &'static str {
+    match (no_start, no_end) {
+        (true, true) => "start or end",
+        (true, false) => "start",
+        _ => "end",
+    }
 }
 
 #[cfg(test)]
@@ -477,6 +540,21 @@ mod tests {
         let tb = t("a,b\n1,\nNA,2\n").unwrap();
         let v = tb.numeric(&[0, 1]).unwrap();
         assert!(v[0][1].is_nan() && v[1][0].is_nan());
+        // NaN and NA in any case, NaN with a sign, `?` and blank cells
+        // (cells are trimmed).
+        for cell in [
+            "", " ", "?", " ? ", "NA", "na", "Na", "nA", "NaN", "nan", "NAN", "nAn", "-nan", "+nan", "-NaN", "+NAN",
+        ] {
+            let tb = t(&format!("a,b\n{cell},1\n")).unwrap();
+            let v = tb.numeric(&[0, 1]).unwrap();
+            assert!(v[0][0].is_nan() && v[0][1] == 1.0, "{cell:?}: {v:?}");
+        }
+        // Near misses are not missing values but unreadable cells.
+        for cell in ["-na", "+NA", "n/a", "nana", "--nan", "??", "-", "none", "null"] {
+            let tb = t(&format!("a\n{cell}\n")).unwrap();
+            let e = tb.numeric(&[0]).unwrap_err();
+            assert!(matches!(e, DataError::NotNumeric { line: 2, .. }), "{cell}: {e:?}");
+        }
     }
 
     #[test]
@@ -551,6 +629,57 @@ mod tests {
     }
 
     #[test]
+    fn empty_references_and_open_ranges_are_errors() {
+        // Unnamed columns 1 and 3: an empty reference must not match them.
+        let tb = t("a,,b,,y,k\n1,2,3,4,5,6\n").unwrap();
+        let sel = |s: &str| tb.columns(&ColumnSelection(s.into()));
+        for (item, missing) in [
+            ("..b", "start"),
+            ("a..", "end"),
+            ("-3", "start"),
+            ("3-", "end"),
+            ("..", "start or end"),
+            ("-", "start or end"),
+            (" .. b", "start"),
+            ("a ..", "end"),
+        ] {
+            let e = sel(&format!("k, {item}")).unwrap_err();
+            assert!(
+                matches!(&e, DataError::OpenRange { reference, .. } if reference == item.trim()),
+                "{item}: {e:?}"
+            );
+            let e = e.to_string();
+            let want = format!("test.csv: column range `{}` has no {missing};", item.trim());
+            assert!(e.starts_with(&want), "{item}: {e}");
+        }
+        for r in ["", "  "] {
+            let e = tb.column(r).unwrap_err();
+            assert!(matches!(e, DataError::EmptyColumn { .. }), "{r:?}: {e:?}");
+            assert!(e.to_string().starts_with("test.csv: empty column reference"), "{e}");
+        }
+        // A selection of nothing but separators selects nothing.
+        for s in ["", " , ,"] {
+            let e = sel(s).unwrap_err();
+            assert!(matches!(e, DataError::EmptyColumn { .. }), "{s:?}: {e:?}");
+        }
+        // Empty items between commas are still skipped, and unnamed
+        // columns are selected by index.
+        assert_eq!(sel("a,,b,").unwrap(), vec![0, 2]);
+        assert_eq!(sel("1,3").unwrap(), vec![1, 3]);
+        assert_eq!(sel("a..b").unwrap(), vec![0, 1, 2]);
+        assert_eq!(sel("1-3").unwrap(), vec![1, 2, 3]);
+        // Names that start or end with `-` or `..` are still selectable in
+        // full, and as range ends split at `..`.
+        let tb = t("-3,3-,..b,a..,z\n1,2,3,4,5\n").unwrap();
+        let sel = |s: &str| tb.columns(&ColumnSelection(s.into()));
+        assert_eq!(sel("-3,3-,..b,a..").unwrap(), vec![0, 1, 2, 3]);
+        assert_eq!(sel("-3..a..").unwrap(), vec![0, 1, 2, 3]);
+        assert_eq!(sel("3-..z").unwrap(), vec![1, 2, 3, 4]);
+        let e = sel("z-").unwrap_err();
+        assert!(matches!(e, DataError::OpenRange { no_end: true, .. }), "{e:?}");
+    }
+
+    #[test]
     fn numbers_beyond_f64_are_out_of_range_not_unreadable() {
         let tb = t("a,b\n1,2\n3,1e400\n-1e999,4\n").unwrap();
         let e = tb.numeric(&[0, 1]).unwrap_err();
@@ -569,9 +698,10 @@ mod tests {
             e.starts_with("test.csv:4:") && e.contains("`-1e999`") && e.contains("out of range"),
             "{e}"
         );
-        // Explicit infinities and other NaN spellings stay unreadable; a
-        // tiny magnitude underflows to zero, which is a number.
-        for cell in ["inf", "-Infinity", "+INF", "NAN"] {
+        // Explicit infinities stay unreadable (NaN in any spelling is a
+        // missing value); a tiny magnitude underflows to zero, which is a
+        // number.
+        for cell in ["inf", "-Infinity", "+INF", "infinity", "-inf"] {
             let tb = t(&format!("a\n{cell}\n")).unwrap();
             let e = tb.numeric(&[0]).unwrap_err();
             assert!(matches!(e, DataError::NotNumeric { line: 2, .. }), "{cell}: {e:?}");

@@ -44,6 +44,21 @@ fn type_name<R>() -> &'static str {
     std::any::type_name::<R>()
 }
 
+/// Writes `path` through a temporary file beside it (`write` fills it),
+/// renamed into place; on any failure the temporary file is removed and
+/// `path` is left as it was.
+fn write_atomically(path: &Path, write: impl FnOnce(std::fs::File) -> Result<()>) -> Result<()> {
+    let tmp = path.with_extension("tmp-save");
+    let written = std::fs::File::create(&tmp)
+        .map_err(|e| LearnerError::Save(e.to_string()))
+        .and_then(write)
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| LearnerError::Save(e.to_string())));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
 /// The relevance rule type a saved learner was written with (the
 /// `relevance` field of its file), so that a caller can choose the
 /// [`SelfSupervisedLearner`] type to load it as; compare it with
@@ -95,20 +110,10 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| fail(&e))?;
         }
-        let tmp = path.with_extension("tmp-save");
-        let written = std::fs::File::create(&tmp)
-            .map_err(|e| fail(&e))
-            .and_then(|f| {
-                self.save_to_writer(std::io::BufWriter::new(f)).map_err(|e| match e {
-                    LearnerError::Save(m) => fail(&m),
-                    other => other,
-                })
-            })
-            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| fail(&e)));
-        if written.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        written
+        write_atomically(path, |f| self.save_to_writer(std::io::BufWriter::new(f))).map_err(|e| match e {
+            LearnerError::Save(m) => fail(&m),
+            other => other,
+        })
     }
 
     /// Reads a learner written by [`Self::save_to_writer`].
@@ -251,7 +256,15 @@ mod tests {
         assert!(nested.exists());
         let e = l.save(&dir).unwrap_err().to_string();
         assert!(e.contains(&dir.display().to_string()) && e.contains("folder"), "{e}");
-        assert!(!dir.with_extension("tmp-save").exists());
+        // a write that fails half-way leaves no temporary file and the old file as it was
+        let e = write_atomically(&nested, |mut f| {
+            f.write_all(b"half a model").unwrap();
+            Err(LearnerError::Save("disk full".into()))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("disk full"), "{e}");
+        assert!(!nested.with_extension("tmp-save").exists());
+        assert!(SelfSupervisedLearner::<crate::relevance::NoRelevance>::load(&nested).is_ok());
         // the relevance rule a file was saved with, before loading it
         assert_eq!(
             saved_relevance(&nested).unwrap(),

@@ -45,6 +45,25 @@ pub enum SsRelevance {
     Fc2,
 }
 
+impl SsRelevance {
+    /// The rule for an input view of `prototypes` prototypes and `dim`
+    /// features: RLVQ and GRLVQ with the learning rate `beta`, FC2 (which
+    /// takes none), or [`AnyRule::None`].
+    pub fn rule(self, beta: f64, prototypes: usize, dim: usize) -> AnyRule {
+        match self {
+            SsRelevance::None => AnyRule::None,
+            SsRelevance::Rlvq => AnyRule::Rlvq(Rlvq { beta }),
+            SsRelevance::Grlvq => AnyRule::Grlvq(Grlvq { beta }),
+            SsRelevance::Fc2 => AnyRule::Fc2(Fc2::self_supervised(prototypes, dim)),
+        }
+    }
+
+    /// Whether the rule has a learning rate β (RLVQ, GRLVQ).
+    pub fn takes_beta(self) -> bool {
+        matches!(self, SsRelevance::Rlvq | SsRelevance::Grlvq)
+    }
+}
+
 /// One learner of the grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum GridLearner {
@@ -295,7 +314,7 @@ impl Rates {
 
     /// Rejects rates outside their domains, naming the field.
     pub fn check(&self) -> Result<()> {
-        let bad = |f: &str, v: f64, r: &str| Err(ExperimentError::Usage(format!("{f} = {v}: must be {r}")));
+        let bad = |field, value, range| Err(ExperimentError::BadRate { field, value, range });
         if !(self.switch > 0.0 && self.switch < 1.0) {
             return bad("switch", self.switch, "in (0, 1)");
         }
@@ -376,12 +395,7 @@ impl GridLearner {
                 p.seed = spec.seed;
                 p.glvq_gradient = spec.glvq_gradient;
                 let m = p.input.rows * p.input.cols;
-                let rule = match relevance {
-                    SsRelevance::None => AnyRule::None,
-                    SsRelevance::Rlvq => AnyRule::Rlvq(Rlvq { beta: spec.rates.beta }),
-                    SsRelevance::Grlvq => AnyRule::Grlvq(Grlvq { beta: spec.rates.beta }),
-                    SsRelevance::Fc2 => AnyRule::Fc2(Fc2::self_supervised(m, din)),
-                };
+                let rule = relevance.rule(spec.rates.beta, m, din);
                 Ok(Model::SelfSupervised(SelfSupervisedLearner::with_relevance(p, rule)?))
             }
             GridLearner::Supervised(k) => {
