@@ -283,7 +283,11 @@ fn bad_arguments_are_clear_errors() {
     let dir = scratch("args");
     let o = afford(&dir, &["learn", "--learner", "LVQ7"]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("SSLVQ"), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--learner LVQ7: unknown") && e.contains("SSFC2GLVQ") && !e.contains("FC1GLVQ"),
+        "{e}"
+    );
     for (flag, value) in [("--rows", "0"), ("--switch", "2"), ("--switch", "0"), ("--epochs", "0")] {
         let o = afford(&dir, &["learn", flag, value]);
         assert!(!o.status.success(), "{flag} {value}");

@@ -114,7 +114,15 @@ const FAR_OUT_MARGIN: f64 = 0.5;
 /// The self-supervised learner `--learner` names and its training-time
 /// relevance (Sec. 5.3.1), with `--beta` checked against it.
 fn parse_learner(a: &LearnArgs) -> Result<(LearnerKind, SsRelevance), CliError> {
-    let (kind, relevance) = match GridLearner::parse(&a.learner)? {
+    let parsed = GridLearner::parse(&a.learner).map_err(|_| {
+        let known: Vec<String> = GridLearner::SELF_SUPERVISED.iter().map(|l| l.short_name()).collect();
+        CliError::Usage(format!(
+            "--learner {}: unknown; `learn` trains {} (or the thesis's notation, e.g. `(SOM → FC2GLVQ) ⇔ SOM`)",
+            a.learner.trim(),
+            known.join(", ")
+        ))
+    })?;
+    let (kind, relevance) = match parsed {
         GridLearner::SelfSupervised { kind, relevance } => (kind, relevance),
         GridLearner::Supervised(k) => {
             return Err(CliError::Usage(format!(
