@@ -260,10 +260,19 @@ impl Table {
     }
 
     fn no_such(&self, reference: &str) -> DataError {
+        let mut available = self.headers.join(", ");
+        // A file separated by another character reads as one wide column.
+        if let [only] = self.headers.as_slice() {
+            if let Some(sep) = [';', '\t', '|'].into_iter().find(|&c| only.contains(c)) {
+                available.push_str(&format!(
+                    " (one column: is the file separated by {sep:?}? afford reads comma-separated files)"
+                ));
+            }
+        }
         DataError::NoSuchColumn {
             path: self.source.clone(),
             reference: reference.into(),
-            available: self.headers.join(", "),
+            available,
         }
     }
 
@@ -756,5 +765,14 @@ mod tests {
     fn empty_files_are_errors() {
         assert!(t("").is_err());
         assert!(t("a,b\n").is_err());
+    }
+
+    #[test]
+    fn a_file_with_another_separator_gets_a_hint() {
+        let t = Table::from_reader("a;b;kind\n1;2;x\n".as_bytes(), "semi.csv").unwrap();
+        let e = t.column("a").unwrap_err().to_string();
+        assert!(e.contains("no column `a`") && e.contains("separated by ';'"), "{e}");
+        let t = Table::from_reader("a,b\n1,2\n".as_bytes(), "comma.csv").unwrap();
+        assert!(!t.column("c").unwrap_err().to_string().contains("separated by"));
     }
 }
