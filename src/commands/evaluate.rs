@@ -78,9 +78,10 @@ pub struct EvaluateArgs {
     pub quiet: bool,
 }
 
-fn report(tag: &str, w: &OnlineResult, files: usize, dir: &Path) -> String {
+/// One run's end-of-training table under a line naming its protocol.
+fn report(tag: &str, w: &OnlineResult) -> String {
     format!(
-        "{} — {} learners × {} trial(s) × {} folds, {} epoch(s), {:.1} s\n{}wrote {} files to {}\n\n",
+        "{} — {} learners × {} trial(s) × {} folds, {} epoch(s), {:.1} s\n{}",
         tag,
         w.relevances.len(),
         w.protocol.trials,
@@ -88,9 +89,12 @@ fn report(tag: &str, w: &OnlineResult, files: usize, dir: &Path) -> String {
         w.protocol.epochs,
         w.seconds,
         end_table(w),
-        files,
-        dir.display()
     )
+}
+
+/// The line saying where a run's files went.
+fn wrote(files: usize, dir: &Path) -> String {
+    format!("wrote {files} files to {}\n\n", dir.display())
 }
 
 /// Runs `afford evaluate`.
@@ -149,7 +153,11 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
     )?;
     pb.finish_and_clear();
     append_line(&a.out.join("commands.txt"), &command_line())?;
-    emit(&report(&data.name, &w.result, w.files.len(), &a.out))?;
+    emit(&format!(
+        "{}{}",
+        report(&data.name, &w.result),
+        wrote(w.files.len(), &a.out)
+    ))?;
     Ok(())
 }
 
@@ -244,9 +252,9 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
         pb.set_message(p.tag.clone());
         let w = run_and_write(&out, &p.tag, &p.data, &p.learners, &p.protocol, p.figures, &pb)?;
         pb.finish_and_clear();
-        let part = report(&p.tag, &w.result, w.files.len(), &out);
-        emit(&part)?;
-        text.push_str(&format!("## {}\n\n{part}", p.tag));
+        let part = report(&p.tag, &w.result);
+        emit(&format!("{part}{}", wrote(w.files.len(), &out)))?;
+        text.push_str(&format!("## {}\n\n{part}\n", p.tag));
         results.push((p.tag, w.result));
     }
     let find = |tag: &str| results.iter().find(|(t, _)| t == tag).map(|(_, r)| r);
