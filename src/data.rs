@@ -29,7 +29,8 @@ pub struct DataArgs {
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Input-view (object feature) columns: names, 0-based indices or
-    /// ranges such as `x1..x13` or `0-12`, comma-separated.
+    /// ranges such as `x1..x13` or `0-12`, comma-separated (for `predict`,
+    /// by default the columns the model was trained on).
     #[arg(long)]
     pub input: Option<String>,
     /// Output-view (effect) columns, as for --input (for `predict`, read
@@ -37,8 +38,9 @@ pub struct DataArgs {
     #[arg(long)]
     pub output: Option<String>,
     /// Ground-truth label column, used only for scoring, never for training
-    /// (`predict` prints class discovery and prediction on the rows and adds
-    /// the label to its CSV; it needs --output too).
+    /// (`predict` prints class discovery and prediction on the rows, with
+    /// the model's output columns unless --output is given, and adds the
+    /// label to its CSV).
     #[arg(long)]
     pub label: Option<String>,
 }
@@ -55,6 +57,25 @@ fn generated(seed: u64) -> ViewData {
         source: format!("three-class dual-view data (Sec. 7.2.1.1), seed {seed}"),
         lines: Vec::new(),
     }
+}
+
+/// The columns of `table` named exactly as a model's `view` was trained on
+/// (`names`, saved with the model); a missing one says so and how to choose
+/// others.
+fn model_columns(table: &Table, names: &[String], view: &str) -> Result<Vec<usize>, CliError> {
+    names
+        .iter()
+        .map(|n| {
+            table.headers().iter().position(|h| h == n).ok_or_else(|| {
+                CliError::Usage(format!(
+                    "{}: no column `{n}`: the model's {view} view was trained on columns {}; \
+                     choose this file's columns with --{view}",
+                    table.source(),
+                    names.join(", ")
+                ))
+            })
+        })
+        .collect()
 }
 
 impl ViewData {
@@ -91,17 +112,16 @@ impl DataArgs {
             return Ok(generated(seed));
         };
         let table = Table::read(path)?;
-        let input_sel = match (&self.input, default_input.is_empty()) {
-            (Some(s), _) => s.clone(),
-            (None, false) => default_input.join(","),
+        let in_cols = match (&self.input, default_input.is_empty()) {
+            (Some(s), _) => table.columns(&ColumnSelection(s.clone()))?,
+            (None, false) => model_columns(&table, default_input, "input")?,
             (None, true) => return Err(CliError::Usage("--input COLUMNS is required with --data".into())),
         };
-        let in_cols = table.columns(&ColumnSelection(input_sel))?;
         let out_cols = match (&self.output, need_output) {
             (Some(s), _) => table.columns(&ColumnSelection(s.clone()))?,
             (None, true) => return Err(CliError::Usage("--output COLUMNS is required with --data".into())),
             (None, false) if self.label.is_some() && !default_output.is_empty() => {
-                table.columns(&ColumnSelection(default_output.join(",")))?
+                model_columns(&table, default_output, "output")?
             }
             (None, false) => Vec::new(),
         };
@@ -110,7 +130,8 @@ impl DataArgs {
         for &c in in_cols.iter().chain(&out_cols).chain(&label_col) {
             if !seen.insert(c) {
                 return Err(CliError::Usage(format!(
-                    "{}: column `{}` is selected twice; --input, --output and --label must not share columns",
+                    "{}: column `{}` is selected twice; a column may be in only one of --input, --output \
+                     and --label, once",
                     path.display(),
                     table.headers()[c]
                 )));

@@ -141,6 +141,14 @@ fn predict_scores_against_a_label_column() {
         "--label",
         "kind",
     ];
+    let o = afford(&dir, &renamed);
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("no column `y1`: the model's output view was trained on columns y1, y2")
+            && stderr(&o).contains("--output"),
+        "{}",
+        stderr(&o)
+    );
     let o = afford(&dir, &[&renamed[..], &["--output", "z1..z13"]].concat());
     assert!(
         o.status.success() && stderr(&o).contains("warning: --output selects z1"),
@@ -153,7 +161,7 @@ fn predict_scores_against_a_label_column() {
     };
     fails_with(
         &["--label", "kind", "--output", "y1..y5", "--out", "p3.csv"],
-        "--output selects 5 column(s)",
+        "5 output-view column(s), but the model's output view has 13",
     );
     assert!(!dir.join("p3.csv").exists(), "nothing is written before the check");
     fails_with(&["--output", "y1..y13"], "give both or neither");
@@ -297,6 +305,12 @@ fn bad_arguments_are_clear_errors() {
             stderr(&o)
         );
     }
+    let o = afford(&dir, &["learn", "--rows", "100", "--cols", "100"]);
+    assert!(
+        stderr(&o).contains("a codebook holds 2 to 4096 prototypes"),
+        "{}",
+        stderr(&o)
+    );
     // --save naming a folder: the error names it, before any training
     std::fs::create_dir(dir.join("models")).unwrap();
     let o = afford(&dir, &["learn", "--epochs", "1", "--save", "models"]);

@@ -59,8 +59,8 @@ pub struct CvArgs {
     pub quiet: bool,
 }
 
-/// The most prototypes a codebook holds (`afford_learner::lattice::Lattice`).
-const MAX_PROTOTYPES: usize = 1 << 16;
+/// The most prototypes a codebook holds.
+const MAX_PROTOTYPES: usize = afford_learner::lattice::Lattice::MAX_NODES;
 
 /// Runs `afford cv`.
 pub fn run(a: CvArgs) -> Result<(), CliError> {

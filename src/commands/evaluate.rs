@@ -81,7 +81,7 @@ pub struct EvaluateArgs {
 /// One run's end-of-training table under a line naming its protocol.
 fn report(tag: &str, w: &OnlineResult) -> String {
     format!(
-        "{} — {} learners × {} trial(s) × {} folds, {} epoch(s), {:.1} s\n{}",
+        "{} — {} learner(s) × {} trial(s) × {} folds, {} epoch(s), {:.1} s\n\n{}",
         tag,
         w.relevances.len(),
         w.protocol.trials,
@@ -186,8 +186,10 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     if !a.regimes.is_empty() {
         return Err(CliError::Usage("--regimes applies to table-7.2 only".into()));
     }
-    if a.trials == Some(0) {
-        return Err(CliError::Usage("--trials 0: must be at least 1".into()));
+    for (flag, v) in [("--trials", a.trials), ("--epochs", a.epochs)] {
+        if v == Some(0) {
+            return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
+        }
     }
     let five = a.which == Which::Synthetic5;
     let out = a
@@ -223,9 +225,6 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
             None => vec![2, 100],
         };
         for e in epochs {
-            if e == 0 {
-                return Err(CliError::Usage("--epochs must be at least 1".into()));
-            }
             presets.push(Preset::three_class(e, a.seed));
         }
     }

@@ -165,20 +165,12 @@ fn check_args(a: &LearnArgs) -> Result<(LearnerKind, SsRelevance), CliError> {
             return Err(CliError::Usage(format!("{flag} 0: must be at least 1")));
         }
     }
-    match a.rows.checked_mul(a.cols) {
-        Some(m) if m >= 2 => {}
-        _ => {
-            return Err(CliError::Usage(format!(
-                "--rows {} --cols {}: a codebook needs at least 2 prototypes{}",
-                a.rows,
-                a.cols,
-                if a.rows.checked_mul(a.cols).is_none() {
-                    " and fewer than that"
-                } else {
-                    ""
-                }
-            )))
-        }
+    let max = afford_learner::lattice::Lattice::MAX_NODES;
+    if !(2..=max).contains(&a.rows.saturating_mul(a.cols)) {
+        return Err(CliError::Usage(format!(
+            "--rows {} --cols {}: a codebook holds 2 to {max} prototypes",
+            a.rows, a.cols
+        )));
     }
     if !(0.0..1.0).contains(&a.test_fraction) {
         return Err(CliError::Usage(format!(

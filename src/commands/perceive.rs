@@ -234,6 +234,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
     params.kuka_segmentation.ransac.seed = a.seed;
     params.colour_tracking.particle.seed = a.seed;
     let (mut ok, mut failed) = (0usize, 0usize);
+    let mut stdout_error: Option<CliError> = None;
     for Trial { dir, name } in &trials {
         let result = TrialFolder::open(dir).and_then(|f| perceive_trial(&f, &params));
         match result {
@@ -260,13 +261,18 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
                     .collect();
                 let row = format!("{},{},{}", csv_field(name), p.contact_frame, values.join(","));
                 append_row(&a.out.join(format!("features-{rig}.csv")), &header, &row)?;
-                outln!(
+                // The campaign goes on if standard output fails; the error is
+                // reported once every trial is written.
+                let progress = outln!(
                     "{name}: {rig}, {} object and {} effect features, contact at frame {}, {} object points",
                     p.object_features.len(),
                     p.effect_features.len(),
                     p.contact_frame,
                     p.before.object.len()
-                )?;
+                );
+                if let Err(e) = progress {
+                    stdout_error.get_or_insert(e);
+                }
                 ok += 1;
             }
             Err(e) => {
@@ -279,6 +285,9 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
                 failed += 1;
             }
         }
+    }
+    if let Some(e) = stdout_error {
+        return Err(e);
     }
     outln!(
         "{ok} trial(s) perceived, {failed} failed; results in {}",

@@ -51,9 +51,11 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         if let Some(row) = rows.first() {
             if row.len() != view.dim {
                 return Err(CliError::Usage(format!(
-                    "{flag} selects {} column(s) of {}; the model's {} view has {} feature(s){}",
-                    row.len(),
+                    "{}: {} {}-view column(s), but the model's {} view has {} feature(s){}; choose the \
+                     columns with {flag}",
                     data.source,
+                    row.len(),
+                    &flag[2..],
                     &flag[2..],
                     view.dim,
                     if view.names.is_empty() {
@@ -123,9 +125,12 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
             let tmp = path.with_extension("tmp-predict");
             std::fs::write(&tmp, &text)
                 .and_then(|_| std::fs::rename(&tmp, path))
-                .map_err(|e| CliError::Write {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
+                .map_err(|e| {
+                    let _ = std::fs::remove_file(&tmp);
+                    CliError::Write {
+                        path: path.display().to_string(),
+                        message: e.to_string(),
+                    }
                 })?;
             eprintln!(
                 "wrote {} predictions ({} classes) to {}",

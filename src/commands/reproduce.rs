@@ -187,11 +187,13 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
     emit(&format!(
         "wrote {} in {:.1} s\n",
         opts.out
-            .join(if table_7_2 {
-                "{results.csv,results.json,table.txt,table.md,figures/}"
-            } else {
-                "{results.csv,results.json,table.txt,table.md}"
-            })
+            .join(
+                if table_7_2 && (opts.regimes.is_empty() || opts.regimes.iter().any(|r| r == "random-1")) {
+                    "{results.csv,results.json,table.txt,table.md,figures/}"
+                } else {
+                    "{results.csv,results.json,table.txt,table.md}"
+                }
+            )
             .display(),
         start.elapsed().as_secs_f64()
     ))?;

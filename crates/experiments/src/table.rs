@@ -184,6 +184,19 @@ impl Table {
                 message: "no header row".into(),
             });
         }
+        // A file separated by another character reads as one wide column.
+        if let [only] = headers.as_slice() {
+            if let Some(sep) = [';', '\t', '|'].into_iter().find(|&c| only.contains(c)) {
+                return Err(DataError::AtLine {
+                    path: source,
+                    line: header_line,
+                    message: format!(
+                        "the header is one column `{only}`: is the file separated by {sep:?}? \
+                         afford reads comma-separated files"
+                    ),
+                });
+            }
+        }
         let mut seen = std::collections::HashMap::new();
         for (i, h) in headers.iter().enumerate() {
             // Unnamed columns cannot be selected by name, so they may repeat.
@@ -260,19 +273,10 @@ impl Table {
     }
 
     fn no_such(&self, reference: &str) -> DataError {
-        let mut available = self.headers.join(", ");
-        // A file separated by another character reads as one wide column.
-        if let [only] = self.headers.as_slice() {
-            if let Some(sep) = [';', '\t', '|'].into_iter().find(|&c| only.contains(c)) {
-                available.push_str(&format!(
-                    " (one column: is the file separated by {sep:?}? afford reads comma-separated files)"
-                ));
-            }
-        }
         DataError::NoSuchColumn {
             path: self.source.clone(),
             reference: reference.into(),
-            available,
+            available: self.headers.join(", "),
         }
     }
 
@@ -769,9 +773,14 @@ mod tests {
 
     #[test]
     fn a_file_with_another_separator_gets_a_hint() {
-        let t = Table::from_reader("a;b;kind\n1;2;x\n".as_bytes(), "semi.csv").unwrap();
-        let e = t.column("a").unwrap_err().to_string();
-        assert!(e.contains("no column `a`") && e.contains("separated by ';'"), "{e}");
+        for text in ["a;b;kind\n1;2;x\n", "a;b;kind\n1,5;2,3;x\n"] {
+            let e = Table::from_reader(text.as_bytes(), "semi.csv").unwrap_err().to_string();
+            assert!(e.starts_with("semi.csv:1: ") && e.contains("separated by ';'"), "{e}");
+        }
+        let e = Table::from_reader("a\tb\n1\t2\n".as_bytes(), "tab.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("separated by '\\t'"), "{e}");
         let t = Table::from_reader("a,b\n1,2\n".as_bytes(), "comma.csv").unwrap();
         assert!(!t.column("c").unwrap_err().to_string().contains("separated by"));
     }

@@ -48,7 +48,7 @@ pub struct LatticeSpec {
 /// assert!((hex.squared_distance(8, 1) - 1.0).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(from = "LatticeSpec", into = "LatticeSpec")]
+#[serde(try_from = "LatticeSpec", into = "LatticeSpec")]
 pub struct Lattice {
     spec: LatticeSpec,
     positions: Vec<[f64; 2]>,
@@ -57,9 +57,13 @@ pub struct Lattice {
     level_of: Vec<u32>,
 }
 
-impl From<LatticeSpec> for Lattice {
-    fn from(spec: LatticeSpec) -> Self {
-        Lattice::build(spec)
+impl TryFrom<LatticeSpec> for Lattice {
+    type Error = LearnerError;
+
+    /// As [`Lattice::new`], so a model file cannot ask for a lattice that
+    /// [`Lattice::new`] refuses.
+    fn try_from(spec: LatticeSpec) -> Result<Self> {
+        Lattice::new(spec.rows, spec.cols, spec.shape)
     }
 }
 
@@ -70,8 +74,14 @@ impl From<Lattice> for LatticeSpec {
 }
 
 impl Lattice {
+    /// The most nodes a lattice holds. The lattice keeps the squared
+    /// distances between all pairs of nodes (`8·M²` bytes and as much again
+    /// for their levels: about 200 MB at this bound); the thesis's
+    /// codebooks have 49 and 10.
+    pub const MAX_NODES: usize = 4096;
+
     /// A lattice of `rows × cols` nodes; both must be at least 1 and the
-    /// lattice must hold at least 2 nodes.
+    /// lattice must hold at least 2 and at most [`Self::MAX_NODES`] nodes.
     pub fn new(rows: usize, cols: usize, shape: LatticeShape) -> Result<Self> {
         if rows == 0 {
             return Err(LearnerError::invalid("rows", rows, "at least 1"));
@@ -79,11 +89,16 @@ impl Lattice {
         if cols == 0 {
             return Err(LearnerError::invalid("cols", cols, "at least 1"));
         }
-        if rows * cols < 2 {
-            return Err(LearnerError::invalid("rows × cols", rows * cols, "at least 2 nodes"));
+        let nodes = rows.saturating_mul(cols);
+        if nodes < 2 {
+            return Err(LearnerError::invalid("rows × cols", nodes, "at least 2 nodes"));
         }
-        if rows.saturating_mul(cols) > 1 << 16 {
-            return Err(LearnerError::invalid("rows × cols", rows * cols, "at most 65536 nodes"));
+        if nodes > Self::MAX_NODES {
+            return Err(LearnerError::invalid(
+                "rows × cols",
+                format!("{rows} × {cols}"),
+                format!("at most {} nodes", Self::MAX_NODES),
+            ));
         }
         Ok(Self::build(LatticeSpec { rows, cols, shape }))
     }
@@ -232,6 +247,10 @@ mod tests {
     fn rejects_degenerate_sizes() {
         assert!(Lattice::new(0, 3, LatticeShape::Hexagonal).is_err());
         assert!(Lattice::new(1, 1, LatticeShape::Rectangular).is_err());
+        assert!(Lattice::new(64, 64, LatticeShape::Rectangular).is_ok());
+        let e = Lattice::new(65, 64, LatticeShape::Rectangular).unwrap_err().to_string();
+        assert!(e.contains("65 × 64") && e.contains("4096"), "{e}");
+        assert!(Lattice::new(usize::MAX, 2, LatticeShape::Rectangular).is_err());
     }
 
     #[test]
@@ -241,5 +260,9 @@ mod tests {
         assert!(s.contains("\"rows\":3"));
         let back: Lattice = serde_json::from_str(&s).unwrap();
         assert_eq!(back, l);
+        // a file cannot ask for what Lattice::new refuses
+        let huge = r#"{"rows":100000,"cols":100000,"shape":"Hexagonal"}"#;
+        let e = serde_json::from_str::<Lattice>(huge).unwrap_err().to_string();
+        assert!(e.contains("at most 4096 nodes"), "{e}");
     }
 }
