@@ -218,6 +218,15 @@ fn thesis_row_name(dataset: &str) -> String {
     row_of(dataset).map_or_else(|| dataset.to_string(), |r| ROWS[r].to_string())
 }
 
+/// A regime's run as the table headers give it: `20 trial(s) × 10-fold,
+/// 10 prototypes, 1 epoch(s)`.
+fn run_counts(report: &Report, r: &Regime) -> String {
+    format!(
+        "{} trial(s) × {}-fold, {} prototypes, {} epoch(s)",
+        r.trials, report.protocol.folds, report.protocol.prototypes, r.epochs
+    )
+}
+
 /// Table 7.2 as text in the thesis's layout: a block per regime, a row per
 /// dataset, a column per learner, each cell "ours (thesis)" in percent.
 pub fn render_7_2(report: &Report) -> String {
@@ -245,12 +254,9 @@ pub fn render_7_2(report: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "{} — ours: {} trial(s) × {}-fold, {} prototypes, {} epoch(s), {} GLVQ step{thesis}",
+            "{} — ours: {}, {} GLVQ step{thesis}",
             r.title,
-            r.trials,
-            report.protocol.folds,
-            report.protocol.prototypes,
-            r.epochs,
+            run_counts(report, r),
             report.protocol.glvq_gradient.name()
         );
         let mut dsets: Vec<String> = Vec::new();
@@ -324,13 +330,10 @@ pub fn markdown_7_2(report: &Report) -> String {
         }
         let _ = writeln!(
             s,
-            "\n### {} (`{}`: {} trial(s) × {}-fold, {} prototypes, {} epoch(s), α = {}, β = {}, {} GLVQ step)\n",
+            "\n### {} (`{}`: {}, α = {}, β = {}, {} GLVQ step)\n",
             r.title,
             r.id,
-            r.trials,
-            report.protocol.folds,
-            report.protocol.prototypes,
-            r.epochs,
+            run_counts(report, r),
             r.alpha,
             r.beta,
             report.protocol.glvq_gradient.name()
@@ -468,12 +471,9 @@ fn figure_7_1(report: &Report, data: &Dataset, dir: &Path) -> Result<()> {
 fn protocol_line_7_3(report: &Report) -> String {
     let lvq = report.regimes.first().map_or(String::new(), |r| {
         format!(
-            "FC1GLVQ, FC2GLVQ: {} ({} trial(s) × {}-fold, {} prototypes, {} epoch(s), α = {}, {} GLVQ step); ",
+            "FC1GLVQ, FC2GLVQ: {} ({}, α = {}, {} GLVQ step); ",
             r.id,
-            r.trials,
-            report.protocol.folds,
-            report.protocol.prototypes,
-            r.epochs,
+            run_counts(report, r),
             r.alpha,
             report.protocol.glvq_gradient.name()
         )
