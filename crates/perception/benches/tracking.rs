@@ -17,11 +17,10 @@ mod common;
 use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
-    resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, ObjectPrior,
-    TABLE_PLANE,
+    track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, ObjectPrior, TABLE_PLANE,
 };
 use afford_perception::trajectory::ImageWindow;
-use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial};
+use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, video_background};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn bench(c: &mut Criterion) {
@@ -29,13 +28,7 @@ fn bench(c: &mut Criterion) {
     let kt = push_trial("katana", "pepsi_can", 1, Some(0.04));
     let v = &kt.sensors.video[0];
     let (k, ext) = (intrinsics(v), Rigid(v.camera.camera_to_world));
-    let bgf = kt
-        .sensors
-        .background
-        .iter()
-        .find(|f| f.camera.name == v.camera.name)
-        .expect("background");
-    let bg = resample_image(bgf.colour.as_ref().expect("colour"), &intrinsics(bgf), &k).expect("resample");
+    let bg = video_background(&kt);
     let prior = ObjectPrior::from_top_view_cloud(&pre_push_object(&kt).points, &TABLE_PLANE).expect("prior");
     let mut frames: Vec<ColourFrame> = kt
         .sensors

@@ -8,13 +8,12 @@
 
 mod common;
 
-use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, truth_at};
+use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, truth_at, video_background};
 
 use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
 use afford_perception::tracking::{
-    resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
-    ObjectPrior, TABLE_PLANE,
+    track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame, ObjectPrior, TABLE_PLANE,
 };
 use afford_perception::trajectory::{ImageWindow, Trajectory};
 use afford_perception::PerceptionError;
@@ -66,18 +65,6 @@ fn colour_frames(t: &Trial) -> Vec<ColourFrame<'_>> {
             image: f.colour.as_ref().expect("colour video"),
         })
         .collect()
-}
-
-/// The video camera's background image at the video's resolution.
-fn video_background(t: &Trial) -> image::RgbImage {
-    let v = &t.sensors.video[0];
-    let bg = t
-        .sensors
-        .background
-        .iter()
-        .find(|f| f.camera.name == v.camera.name)
-        .expect("background of the video camera");
-    resample_image(bg.colour.as_ref().unwrap(), &intrinsics(bg), &intrinsics(v)).unwrap()
 }
 
 fn contact_error(t: &Trial, windows: &[ImageWindow]) -> (Option<usize>, usize) {

@@ -81,6 +81,23 @@ pub fn push_trial(scene: &str, object: &str, seed: u64, speed: Option<f32>) -> T
     run_trial(&s, &req, &opts).expect("trial")
 }
 
+/// The empty-table background frame of the camera that took `frame`.
+pub fn background_of<'a>(t: &'a Trial, frame: &Frames) -> &'a Frames {
+    t.sensors
+        .background
+        .iter()
+        .find(|f| f.camera.name == frame.camera.name)
+        .expect("background of the camera")
+}
+
+/// The video camera's background image at the video's resolution.
+pub fn video_background(t: &Trial) -> image::RgbImage {
+    let v = &t.sensors.video[0];
+    let bg = background_of(t, v);
+    afford_perception::tracking::resample_image(bg.colour.as_ref().expect("colour"), &intrinsics(bg), &intrinsics(v))
+        .expect("resample")
+}
+
 /// The caller's pre-push segmentation, from sensor data only: the depth
 /// camera's frame before the push minus its background frame (4 mm), the
 /// points 5 mm to 60 cm above the table, and the largest 4-connected image
@@ -92,14 +109,8 @@ pub fn pre_push_object(t: &Trial) -> PointCloud {
         .iter()
         .find(|f| f.depth.is_some())
         .expect("depth camera");
-    let background = t
-        .sensors
-        .background
-        .iter()
-        .find(|f| f.camera.name == before.camera.name)
-        .expect("background");
     let fg = depth(before)
-        .subtract_background(&depth(background), 0.004)
+        .subtract_background(&depth(background_of(t, before)), 0.004)
         .expect("sizes");
     let k = intrinsics(before);
     let cloud = depth_to_table_cloud(&fg, &k, &Rigid(before.camera.camera_to_world), None).expect("cloud");
