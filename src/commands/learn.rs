@@ -254,15 +254,17 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         params = params.with_output_relevance(train.len().max(1) as u64);
     }
     let rule = relevance.rule(a.beta.unwrap_or(0.1), a.rows * a.cols, nin);
+    // Without a rule the learner is saved as `NoRelevance`, as every model
+    // without one was before the relevance learners came to `learn`.
     match rule {
-        AnyRule::None => train_and_report(SelfSupervisedLearner::new(params)?, &a, &data, &train, &test, planned),
+        AnyRule::None => train_and_report(SelfSupervisedLearner::new(params)?, &a, &data, &train, &test, epochs),
         rule => train_and_report(
             SelfSupervisedLearner::with_relevance(params, rule)?,
             &a,
             &data,
             &train,
             &test,
-            planned,
+            epochs,
         ),
     }
 }
@@ -275,10 +277,9 @@ fn train_and_report<R: RelevanceRule>(
     data: &ViewData,
     train: &[usize],
     test: &[usize],
-    planned: u64,
+    epochs: usize,
 ) -> Result<(), CliError> {
-    let epochs = (planned / train.len() as u64) as usize;
-    let bar = ProgressBar::new(planned);
+    let bar = ProgressBar::new((epochs * train.len()) as u64); // checked against overflow by `run`
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} samples ({per_sec}, eta {eta})")
             .expect("valid template")
