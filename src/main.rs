@@ -19,6 +19,11 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run an online push campaign: the robot pushes objects, predicts each
+    /// one's affordance before the push and learns from what it sees
+    /// (Secs. 7.3–7.4 in simulation); `export`, `merge`, `report` work on a
+    /// campaign folder.
+    Campaign(Box<commands::campaign::CampaignArgs>),
     /// Train the self-supervised multi-view learner online and report the
     /// classes it discovered.
     Learn(commands::learn::LearnArgs),
@@ -47,6 +52,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Campaign(a) => commands::campaign::run_command(*a),
         Command::Learn(a) => commands::learn::run(a),
         Command::Predict(a) => commands::predict::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),

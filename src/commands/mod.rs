@@ -25,6 +25,7 @@ macro_rules! outln {
     };
 }
 
+pub mod campaign;
 pub mod cv;
 pub mod evaluate;
 pub mod learn;

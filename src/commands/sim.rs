@@ -88,7 +88,7 @@ pub fn render(a: RenderArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
+pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     let bad = || CliError::Usage(format!("--video-size `{s}`: expected WIDTHxHEIGHT, e.g. 320x240"));
     let (w, h) = s.split_once('x').ok_or_else(bad)?;
     let (w, h): (u32, u32) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);

@@ -21,8 +21,9 @@ const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
 ];
 
-/// Registers a system font with plotters once; whether one was found.
-fn font_ready() -> bool {
+/// Registers a system font with plotters once (as `sans-serif`); whether
+/// one was found. Plots drawn without one have no text.
+pub fn font_ready() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
     *READY.get_or_init(|| {
         for p in FONT_PATHS {

@@ -48,6 +48,8 @@
 //! whose window has fewer than [`MIN_WINDOW_PIXELS`] pixels per side inside
 //! the image (the object left the view) is skipped.
 
+use std::borrow::Borrow;
+
 use image::RgbImage;
 
 use crate::error::{PerceptionError, Result};
@@ -556,7 +558,11 @@ pub fn histogram_difference(a: &[f64], b: &[f64]) -> Result<f64> {
 /// let ed = appearance_features(&frames, &Trajectory { points }, &EffectParams::default()).unwrap();
 /// assert_eq!(ed.values(), [0.0, 0.0, 0.0]);
 /// ```
-pub fn appearance_features(frames: &[RgbImage], traj: &Trajectory, params: &EffectParams) -> Result<FeatureVector> {
+pub fn appearance_features<F: Borrow<RgbImage>>(
+    frames: &[F],
+    traj: &Trajectory,
+    params: &EffectParams,
+) -> Result<FeatureVector> {
     check_trajectory(traj)?;
     params.validate()?;
     if let Some(p) = traj.points.iter().find(|p| p.frame >= frames.len()) {
@@ -577,7 +583,7 @@ pub fn appearance_features(frames: &[RgbImage], traj: &Trajectory, params: &Effe
         cache[i]
             .get_or_insert_with(|| {
                 let w = p.window?;
-                let img = &frames[p.frame];
+                let img: &RgbImage = frames[p.frame].borrow();
                 window_rect(&w, img.width(), img.height())?;
                 Some((colour_histogram(img, &w).ok()?, edge_histogram(img, &w).ok()?))
             })

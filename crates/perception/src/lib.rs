@@ -8,7 +8,8 @@
 //!
 //! The modules, in the order of the pipeline:
 //! * [`trial_folder`] — a recorded trial on disk (`afford push`'s
-//!   `sensors/` layout, or a real rig's in the same layout).
+//!   `sensors/` layout, or a real rig's in the same layout), and
+//!   [`recording`] — the same sensor data held in memory.
 //! * [`cloud`] — point clouds from depth + pinhole intrinsics, into the table
 //!   frame with the extrinsics; PLY in and out.
 //! * [`plane`] — seeded RANSAC table-plane fit with least-squares refinement
@@ -42,6 +43,7 @@ pub mod graphcut;
 pub mod perceive;
 pub mod plane;
 pub mod quadric;
+pub mod recording;
 pub mod segment;
 pub mod shape2d;
 pub mod tracking;

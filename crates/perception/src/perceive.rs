@@ -23,6 +23,7 @@ use crate::error::{PerceptionError, Result};
 use crate::features::FeatureVector;
 use crate::features3d::{object_features_b, object_features_c};
 use crate::graphcut::ImageRef;
+use crate::recording::{Recording, Stage, Video};
 use crate::segment::{segment, Frame, SegmentParams, Segmentation};
 use crate::shape2d::{shape2d, SHAPE2D_NAMES};
 use crate::tracking::{
@@ -30,7 +31,7 @@ use crate::tracking::{
     ObjectPrior,
 };
 use crate::trajectory::{ImageWindow, Trajectory};
-use crate::trial_folder::{read_colour, read_depth, Still, TrialFolder};
+use crate::trial_folder::{Still, TrialFolder};
 
 /// The two rigs of the thesis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -114,22 +115,22 @@ fn segment_still(still: &Still, params: &SegmentParams) -> Result<Segmentation> 
 }
 
 /// The depth camera of `before/`: the one camera there that recorded depth.
-fn depth_camera(folder: &TrialFolder) -> Result<Still> {
-    let names: Vec<String> = folder
-        .still_cameras("before")?
-        .into_iter()
-        .filter(|n| folder.has_depth("before", n))
-        .collect();
-    match names.as_slice() {
-        [name] => folder.still("before", name),
+fn depth_camera(rec: &Recording) -> Result<&Still> {
+    let with_depth: Vec<&Still> = rec.before.iter().filter(|s| s.depth.is_some()).collect();
+    match with_depth.as_slice() {
+        [still] => Ok(still),
         [] => Err(PerceptionError::InvalidInput(format!(
             "{}: no depth image in sensors/before/",
-            folder.root().display()
+            rec.name
         ))),
         _ => Err(PerceptionError::InvalidInput(format!(
             "{}: more than one depth camera in sensors/before/ ({})",
-            folder.root().display(),
-            names.join(", ")
+            rec.name,
+            with_depth
+                .iter()
+                .map(|s| s.camera.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         ))),
     }
 }
@@ -145,13 +146,21 @@ fn windows_of(traj: &Trajectory, what: &str) -> Result<Vec<ImageWindow>> {
         .collect()
 }
 
-/// Runs all perception of the trial in `folder`.
+/// Runs all perception of the trial in `folder`: [`perceive_recording`] of
+/// what [`TrialFolder::load`] reads.
 ///
 /// Fails with a typed error saying what went wrong: no object found, the
 /// object lost by the tracker (naming the frame), no contact detected, too
 /// few points for a fit, or a malformed file (naming it).
 pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<TrialPerception> {
-    let still = depth_camera(folder)?;
+    perceive_recording(&folder.load()?, params)
+}
+
+/// Runs all perception of one trial's sensor data, held in memory.
+///
+/// Fails as [`perceive_trial`] does.
+pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<TrialPerception> {
+    let still = depth_camera(rec)?;
     let rig = if still.intensity.is_some() {
         Rig::Katana
     } else {
@@ -161,21 +170,23 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
         Rig::Katana => params.katana_segmentation,
         Rig::Kuka => params.kuka_segmentation,
     };
-    let before = segment_still(&still, &seg_params)?;
-    let Some((video_cam, frames)) = folder.video()? else {
+    let before = segment_still(still, &seg_params)?;
+    let Some(Video {
+        camera: video_cam,
+        frames,
+    }) = &rec.video
+    else {
         return Err(PerceptionError::InvalidInput(format!(
             "{}: no video (sensors/video/frames.csv) to take effect features from",
-            folder.root().display()
+            rec.name
         )));
     };
-    let colour: Vec<RgbImage> = frames
+    let colour: Vec<&RgbImage> = frames
         .iter()
         .map(|f| {
-            let p = f
-                .colour
+            f.colour
                 .as_ref()
-                .ok_or_else(|| PerceptionError::InvalidInput(format!("video frame {} has no colour image", f.index)))?;
-            read_colour(p)
+                .ok_or_else(|| PerceptionError::InvalidInput(format!("video frame {} has no colour image", f.index)))
         })
         .collect::<Result<_>>()?;
     let k = video_cam.intrinsics;
@@ -183,7 +194,7 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
     match rig {
         Rig::Katana => {
             let bg_name = video_cam.name.trim_start_matches("video_").to_string();
-            let bg = folder.still("background", &bg_name)?;
+            let bg = rec.still(Stage::Background, &bg_name)?;
             let bg_img = bg.colour.as_ref().ok_or_else(|| {
                 PerceptionError::InvalidInput(format!("background of camera `{bg_name}` has no colour image"))
             })?;
@@ -192,7 +203,7 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
             let cf: Vec<ColourFrame<'_>> = frames
                 .iter()
                 .zip(&colour)
-                .map(|(f, image)| ColourFrame { t: f.t, image })
+                .map(|(f, &image)| ColourFrame { t: f.t, image })
                 .collect();
             let tracking = track_colour(
                 &cf,
@@ -204,8 +215,8 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
             )?;
             let trajectory = tracking.trajectory;
             let windows = windows_of(&trajectory, "colour tracker")?;
-            let imgs: Vec<&RgbImage> = colour.iter().collect();
-            let contact_frame = detect_contact(&imgs, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+            let contact_frame =
+                detect_contact(&colour, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
             let moving = trajectory.since_frame(contact_frame);
             let mask = &before.mask;
             let oa = shape2d(mask)?;
@@ -228,21 +239,20 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
             })
         }
         Rig::Kuka => {
-            let after_still = folder.still("after", &still.camera.name)?;
-            let after = segment_still(&after_still, &seg_params)?;
+            let after_still = rec.still(Stage::After, &still.camera.name)?;
+            let after = segment_still(after_still, &seg_params)?;
             let depths = frames
                 .iter()
                 .map(|f| {
-                    let p = f.depth.as_ref().ok_or_else(|| {
+                    f.depth.as_ref().ok_or_else(|| {
                         PerceptionError::InvalidInput(format!("RGB-D video frame {} has no depth image", f.index))
-                    })?;
-                    read_depth(p)
+                    })
                 })
                 .collect::<Result<Vec<_>>>()?;
             let df: Vec<DepthFrame<'_>> = frames
                 .iter()
                 .zip(&depths)
-                .map(|(f, depth)| DepthFrame { t: f.t, depth })
+                .map(|(f, &depth)| DepthFrame { t: f.t, depth })
                 .collect();
             let cloud_params = CloudTrackParams {
                 table: plane,
@@ -251,8 +261,8 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
             let tracking = track_cloud(&df, &k, &video_cam.camera_to_world, &before.object, &cloud_params)?;
             let trajectory = tracking.trajectory;
             let windows = windows_of(&trajectory, "depth tracker")?;
-            let imgs: Vec<&RgbImage> = colour.iter().collect();
-            let contact_frame = detect_contact(&imgs, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+            let contact_frame =
+                detect_contact(&colour, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
             let moving = trajectory.since_frame(contact_frame);
             let oc_before = object_features_c(&before.object.points)?;
             let oc_after = object_features_c(&after.object.points)?;

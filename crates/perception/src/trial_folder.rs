@@ -101,18 +101,24 @@ pub fn read_colour(path: &Path) -> Result<RgbImage> {
     Ok(open_image(path)?.to_rgb8())
 }
 
+/// Depth in metres from a 16-bit millimetre image (ROS `16UC1`), 0 = missing
+/// (NaN): what [`read_depth`] gives for the PNG of the same values.
+pub fn depth_from_millimetres(width: u32, height: u32, mm: &[u16]) -> Result<DepthImage> {
+    let mut d = DepthImage::from_millimetres(width, height, mm)?;
+    for v in d.data.iter_mut() {
+        if *v == 0.0 {
+            *v = f32::NAN;
+        }
+    }
+    Ok(d)
+}
+
 /// Reads a 16-bit millimetre depth PNG (0 = missing) into metres.
 pub fn read_depth(path: &Path) -> Result<DepthImage> {
     match open_image(path)? {
         image::DynamicImage::ImageLuma16(img) => {
             let (w, h) = img.dimensions();
-            let mut d = DepthImage::from_millimetres(w, h, img.as_raw())?;
-            for v in d.data.iter_mut() {
-                if *v == 0.0 {
-                    *v = f32::NAN;
-                }
-            }
-            Ok(d)
+            depth_from_millimetres(w, h, img.as_raw())
         }
         other => Err(bad(
             path,

@@ -45,7 +45,7 @@ pub fn instance_id(role: Role) -> u8 {
 
 /// The per-trial perturbation drawn from the seed (Sec. 7.4.1 trials vary
 /// start pose; friction and mass vary between real objects and surfaces).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Jittered {
     /// Start position offset in x, y (m).
     pub offset: [f32; 2],

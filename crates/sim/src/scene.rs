@@ -415,6 +415,8 @@ struct RawScene {
     timing: Timing,
     #[serde(default)]
     jitter: Jitter,
+    #[serde(default)]
+    campaign: Option<toml::Table>,
 }
 
 /// A validated scene.
@@ -456,6 +458,10 @@ pub struct Scene {
     pub timing: Timing,
     /// Jitter bounds.
     pub jitter: Jitter,
+    /// The scene's `[campaign]` table: the default push campaign, read by
+    /// `afford-rig` (objects, poses and trials per object, feature views).
+    /// The simulator itself does not use it.
+    pub campaign: Option<toml::Table>,
 }
 
 fn positive(path: &Path, field: &str, v: f32, max: f32) -> Result<()> {
@@ -769,6 +775,7 @@ impl Scene {
                 yaw: j.yaw.to_radians(),
                 ..j.clone()
             },
+            campaign: raw.campaign,
         })
     }
 

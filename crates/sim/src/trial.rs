@@ -79,7 +79,7 @@ pub struct StepRecord {
 
 /// How a trial ended. Only [`Outcome::Completed`] trials are normal samples;
 /// the others are reported, never silently returned as data.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Outcome {
     /// The object was touched and came to rest on the table.
