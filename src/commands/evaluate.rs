@@ -131,6 +131,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
             (planned / 10).max(1)
         }),
         glvq_gradient: a.glvq_gradient,
+        leave_one_group_out: false,
         seed: a.seed,
     };
     protocol.rates.check().map_err(|e| match e {

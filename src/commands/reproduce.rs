@@ -28,6 +28,16 @@ pub enum Which {
     /// Figs. 7.12–7.14 and the findings.
     #[value(name = "synthetic-5class")]
     Synthetic5,
+    /// Sec. 7.3.3 on a Katana push campaign (run first if --campaign has
+    /// none): LOOOCV of the self-supervised and supervised learners over
+    /// the experiments of Secs. 7.3.3.1–7.3.3.3.
+    #[value(name = "katana")]
+    Katana,
+    /// Sec. 7.4 on a KUKA push campaign (run first if --campaign has none):
+    /// the staged relevance of Sec. 7.4.2, then LOOOCV of every learner
+    /// over 50 epochs.
+    #[value(name = "kuka")]
+    Kuka,
 }
 
 /// Arguments of `afford reproduce`.
@@ -78,6 +88,11 @@ pub struct ReproduceArgs {
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// For katana and kuka: the campaign folder to evaluate [default:
+    /// <out>/campaign, where the scene's default campaign is run first if
+    /// it holds none].
+    #[arg(long)]
+    pub campaign: Option<PathBuf>,
 }
 
 /// `--glvq-gradient`'s parser.
@@ -141,6 +156,9 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
     if matches!(a.which, Which::Synthetic | Which::Synthetic5) {
         return super::evaluate::reproduce_synthetic(a);
     }
+    if matches!(a.which, Which::Katana | Which::Kuka) {
+        return robot(a);
+    }
     set_threads(a.threads)?;
     let learners = match &a.learners {
         Some(l) => LearnerKind::parse_list(l)?,
@@ -195,6 +213,124 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
                 }
             )
             .display(),
+        start.elapsed().as_secs_f64()
+    ))?;
+    Ok(())
+}
+
+/// `afford reproduce katana|kuka`: the campaign (recorded, or run now),
+/// then the LOOOCV experiments of Sec. 7.3.3 or 7.4.2 on it.
+fn robot(a: ReproduceArgs) -> Result<(), CliError> {
+    use afford_rig::campaign::{run as run_campaign, RunOptions, LOG_FILE};
+    use afford_rig::log::read_log;
+    use afford_rig::plan::{CampaignSpec, Overrides};
+    use afford_rig::reproduce::{dual_view, katana_experiments, kuka_staged, run_experiment, score_table};
+    let usage = |e: afford_rig::RigError| CliError::Usage(e.to_string());
+    set_threads(a.threads)?;
+    let kuka = a.which == Which::Kuka;
+    let name = if kuka { "kuka" } else { "katana" };
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{name}")));
+    let campaign = a.campaign.clone().unwrap_or_else(|| out.join("campaign"));
+    let log_path = campaign.join(LOG_FILE);
+    let scene_path = {
+        let local = PathBuf::from(format!("scenes/{name}.toml"));
+        if local.exists() {
+            local
+        } else {
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")).join(format!("{name}.toml"))
+        }
+    };
+    let scene = afford_sim::scene::Scene::load(&scene_path)?;
+    let spec = CampaignSpec::from_scene(&scene, &Overrides::default()).map_err(usage)?;
+    let log = if log_path.exists() {
+        let log = read_log(&log_path, false).map_err(usage)?;
+        if log.trials.len() < log.header.spec.len() {
+            emit(&format!(
+                "{}: {} of {} trials; continuing the campaign first\n",
+                log_path.display(),
+                log.trials.len(),
+                log.header.spec.len()
+            ))?;
+            let opts = RunOptions {
+                resume: true,
+                ..RunOptions::default()
+            };
+            run_campaign(&campaign, &scene_path, None, &opts, &mut |_, _| {}).map_err(usage)?
+        } else {
+            log
+        }
+    } else {
+        emit(&format!(
+            "no campaign in {}: running the {name} scene's default campaign ({} trials) first\n",
+            campaign.display(),
+            spec.len()
+        ))?;
+        let pb = progress_bar(a.quiet);
+        pb.set_length(spec.len() as u64);
+        let log = run_campaign(
+            &campaign,
+            &scene_path,
+            Some(&spec),
+            &RunOptions::default(),
+            &mut |_, p| pb.set_position(p.done as u64),
+        )
+        .map_err(usage)?;
+        pb.finish_and_clear();
+        afford_rig::report::write_report(&campaign, &log).map_err(usage)?;
+        log
+    };
+    let trials = a.trials.unwrap_or(10);
+    let pb = progress_bar(a.quiet);
+    let start = std::time::Instant::now();
+    let mut md = format!(
+        "# reproduce {name}\n\n`{}`\n\nCampaign: {} ({} trials, {} perceived). LOOOCV, {trials} trials per experiment, seed {}.\n\n",
+        command_line(),
+        log_path.display(),
+        log.trials.len(),
+        log.trials.iter().filter(|r| r.features.is_some()).count(),
+        a.seed
+    );
+    if kuka {
+        let s = kuka_staged(&out, &log, trials, a.seed, &pb).map_err(usage)?;
+        md.push_str(&format!(
+            "Output features after stage 1: {}\n\nInput features after stage 2: {}\n\nOutput features after stage 2: {}\n\n## Stage 3 (50 epochs)\n\n{}\n",
+            s.output_after_1.join(", "),
+            s.input_after_2.join(", "),
+            s.output_after_2.join(", "),
+            score_table(&s.last)
+        ));
+    } else {
+        for e in katana_experiments(trials) {
+            let data = dual_view(&log, &e.input, &e.output).map_err(usage)?;
+            let (r, _) = run_experiment(&out, &data, &e, a.seed, &pb).map_err(usage)?;
+            let top: Vec<String> = r
+                .top_input_features
+                .iter()
+                .take(5)
+                .map(|(n, l)| format!("{n} {l:.3}"))
+                .collect();
+            md.push_str(&format!(
+                "## {}\n\n{}\nMost relevant input features (mean FRC of the self-supervised learners): {}\n\n",
+                e.title,
+                score_table(&r),
+                top.join(", ")
+            ));
+        }
+    }
+    pb.finish_and_clear();
+    std::fs::create_dir_all(&out).map_err(|e| CliError::Write {
+        path: out.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let summary = out.join("summary.md");
+    std::fs::write(&summary, &md).map_err(|e| CliError::Write {
+        path: summary.display().to_string(),
+        message: e.to_string(),
+    })?;
+    emit(&md)?;
+    emit(&format!(
+        "wrote {} in {:.1} s\n",
+        out.display(),
         start.elapsed().as_secs_f64()
     ))?;
     Ok(())

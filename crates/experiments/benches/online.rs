@@ -18,6 +18,7 @@ fn bench(c: &mut Criterion) {
         rates: Rates::three_class(0.5),
         output_relevance_every: Some(89),
         glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
+        leave_one_group_out: false,
         seed: 1,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();

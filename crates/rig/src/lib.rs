@@ -45,6 +45,7 @@ pub mod observe;
 pub mod online;
 pub mod plan;
 pub mod report;
+pub mod reproduce;
 pub mod truth;
 
 pub use error::{Result, RigError};

@@ -4,7 +4,7 @@
 
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::physics::Rig;
+use crate::physics::{Rig, Role};
 use crate::render::{RenderBuffers, RenderScene};
 use crate::scene::{Scene, SensorModel};
 use crate::sensor::{sensor_frames, Frames};
@@ -152,6 +152,10 @@ const BACKGROUND: u64 = 3 << 40;
 /// Renders the still cameras on the empty table with the arm at the push
 /// start (no object): the background image a real rig records once.
 pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
+    background_with(scene, req, &mut StaticLayers::default())
+}
+
+fn background_with(scene: &Scene, req: &TrialRequest, layers: &mut StaticLayers) -> Result<Vec<Frames>> {
     let p = prepare(scene, req)?;
     let (mut rig, _) = build_rig(scene, &p, false)?;
     // The same settle as `render_pre_push`, so the arm is in the state it is
@@ -161,7 +165,31 @@ pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames
         rig.step();
     }
     let t = steps as f32 * scene.physics.dt;
-    Ok(capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BACKGROUND).0)
+    Ok(capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BACKGROUND, layers).0)
+}
+
+/// Renders of the scene's static items (table and rails) per camera, made
+/// once and reused for every image of a trial: each image then casts rays
+/// only where the arm and the object project ([`RenderScene::render_over`]).
+#[derive(Default)]
+pub(crate) struct StaticLayers(std::collections::HashMap<(String, u32, u32, bool), RenderBuffers>);
+
+impl StaticLayers {
+    /// The render of `cam` over the static layer of the scene.
+    pub(crate) fn render(&mut self, rig: &Rig, scene: &Scene, cam: &Camera, colour: bool) -> RenderBuffers {
+        let k = &cam.intrinsics;
+        let base = self
+            .0
+            .entry((cam.name.clone(), k.width, k.height, colour))
+            .or_insert_with(|| {
+                let mut rs = RenderScene::from_rig(rig, &scene.lighting);
+                rs.retain(|r| matches!(r, Role::Table | Role::Rail));
+                rs.render(cam, colour)
+            });
+        let mut rs = RenderScene::from_rig(rig, &scene.lighting);
+        rs.retain(|r| !matches!(r, Role::Table | Role::Rail));
+        rs.render_over(cam, colour, base)
+    }
 }
 
 fn capture_stills(
@@ -171,13 +199,13 @@ fn capture_stills(
     t: f32,
     seed: u64,
     base: u64,
+    layers: &mut StaticLayers,
 ) -> (Vec<Frames>, Vec<InstanceMask>) {
-    let rs = RenderScene::from_rig(rig, &scene.lighting);
     let mut frames = Vec::new();
     let mut masks = Vec::new();
     for (i, cam) in cams.iter().enumerate() {
-        let b = rs.render(cam, true);
-        let partner = cam.stereo_partner().map(|p| rs.render(&p, false));
+        let b = layers.render(rig, scene, cam, true);
+        let partner = cam.stereo_partner().map(|p| layers.render(rig, scene, &p, false));
         frames.push(sensor_frames(
             cam,
             &b,
@@ -202,7 +230,15 @@ pub fn render_pre_push(scene: &Scene, req: &TrialRequest) -> Result<PrePush> {
         rig.step();
     }
     let t = steps as f32 * scene.physics.dt;
-    let (frames, masks) = capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BEFORE);
+    let (frames, masks) = capture_stills(
+        &rig,
+        scene,
+        &still_cameras(scene),
+        t,
+        req.seed,
+        BEFORE,
+        &mut StaticLayers::default(),
+    );
     let pose = rig.object_pose().unwrap_or(rapier3d::prelude::Pose::IDENTITY);
     let q = pose.rotation;
     Ok(PrePush {
@@ -228,29 +264,32 @@ pub fn run_trial(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions) -> Re
         video_cam = video_cam.scaled(w.max(1), h.max(1));
     }
     let video_has_depth = !matches!(video_cam.sensor, SensorModel::Colour | SensorModel::Stereo { .. });
+    let mut layers = StaticLayers::default();
     let background = if opts.background {
-        render_background(scene, req)?
+        background_with(scene, req, &mut layers)?
     } else {
         Vec::new()
     };
     let mut before = (Vec::new(), Vec::new());
     let mut video = Vec::new();
     let mut video_masks = Vec::new();
+    let mut video_layers = StaticLayers::default();
     let (ground, rig) = simulate(
         scene,
         req,
         true,
         |rig, t| {
             if opts.depth_before_after {
-                before = capture_stills(rig, scene, &stills, t, req.seed, BEFORE);
+                before = capture_stills(rig, scene, &stills, t, req.seed, BEFORE, &mut layers);
             }
         },
         |rig, t, index| {
             if !opts.video {
                 return;
             }
-            let rs = RenderScene::from_rig(rig, &scene.lighting);
-            let b = rs.render(&video_cam, true);
+            // The table and rails do not move: rendered once, and every frame
+            // only the arm and the object over them.
+            let b = video_layers.render(rig, scene, &video_cam, true);
             let mut f = sensor_frames(&video_cam, &b, None, t, req.seed, index as u64);
             if !video_has_depth {
                 f.depth = None;
@@ -261,7 +300,7 @@ pub fn run_trial(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions) -> Re
     )?;
     let after = if opts.depth_before_after {
         let t = ground.last().map_or(0.0, |s| s.t);
-        capture_stills(&rig, scene, &stills, t, req.seed, AFTER)
+        capture_stills(&rig, scene, &stills, t, req.seed, AFTER, &mut layers)
     } else {
         (Vec::new(), Vec::new())
     };

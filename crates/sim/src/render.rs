@@ -115,6 +115,25 @@ impl RenderScene {
 
     /// Renders depth and instance ids, and colour if `colour` is set.
     pub fn render(&self, camera: &Camera, colour: bool) -> RenderBuffers {
+        self.render_impl(camera, colour, None)
+    }
+
+    /// Renders this scene's items over `base`, a render of other items that
+    /// do not move (the table and rails) from the same camera: a pixel takes
+    /// the nearer of its own hit and `base`'s. With `self` holding only the
+    /// moving items (arm and object), the result is the render of all of
+    /// them, at the cost of casting rays only where the moving items
+    /// project — what a video of a push needs for every frame.
+    pub fn render_over(&self, camera: &Camera, colour: bool, base: &RenderBuffers) -> RenderBuffers {
+        let k = &camera.intrinsics;
+        assert!(
+            base.width == k.width && base.height == k.height && (!colour || base.rgb.is_some()),
+            "render_over: the base render must be from the same camera, with colour if colour is asked for"
+        );
+        self.render_impl(camera, colour, Some(base))
+    }
+
+    fn render_impl(&self, camera: &Camera, colour: bool, base: Option<&RenderBuffers>) -> RenderBuffers {
         let w = camera.intrinsics.width as usize;
         let h = camera.intrinsics.height as usize;
         let c2w = camera.camera_to_world;
@@ -194,14 +213,19 @@ impl RenderScene {
                 })
                 .collect();
             // World ray direction of pixel (u, v) is base + u·step (unnormalised).
-            let base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
+            let ray_base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
             let step = col_x / k.fx;
             for u in 0..w {
                 let uf = u as f32;
-                let dir = (base + step * uf).normalize();
+                let dir = (ray_base + step * uf).normalize();
                 let ray = Ray::new(eye, dir);
                 let mut best_t = f32::MAX;
                 let mut best: Option<(usize, Vector)> = None;
+                // The static layer's hit at this pixel bounds the search.
+                let under = base.filter(|b| b.depth[v * w + u].is_finite()).map(|_| v * w + u);
+                if let (Some(b), Some(i)) = (base, under) {
+                    best_t = b.depth[i] / dir.dot(fwd);
+                }
                 for &(i, u0, u1, dmin) in &cands {
                     if dmin >= best_t {
                         break;
@@ -245,6 +269,12 @@ impl RenderScene {
                         for ch in 0..3 {
                             c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
                         }
+                    }
+                } else if let (Some(b), Some(i)) = (base, under) {
+                    drow[u] = b.depth[i];
+                    irow[u] = b.instance[i];
+                    if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
+                        c[3 * u..3 * u + 3].copy_from_slice(&bc[3 * i..3 * i + 3]);
                     }
                 } else if let Some(c) = crow.as_deref_mut() {
                     c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
@@ -554,6 +584,33 @@ mod tests {
     use super::*;
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
+
+    #[test]
+    fn rendering_over_a_static_layer_equals_rendering_everything() {
+        for (scene, object) in [("katana", "pepsi_can"), ("kuka", "coffee_box")] {
+            let s = Scene::load(scene_path(scene)).unwrap();
+            let mut rig = Rig::new(&s).unwrap();
+            let o = s.object(object).unwrap();
+            let pose = s.pose(&s.default_pose).unwrap();
+            rig.place_object(&s, o, pose, 0.0, crate::physics::Jittered::draw(&s, o, 0));
+            let cam = Camera::from_spec(&s.cameras[s.video_camera]).scaled(160, 120);
+            let full = RenderScene::from_rig(&rig, &s.lighting).render(&cam, true);
+            let mut fixed = RenderScene::from_rig(&rig, &s.lighting);
+            fixed.retain(|r| matches!(r, Role::Table | Role::Rail));
+            let base = fixed.render(&cam, true);
+            let mut moving = RenderScene::from_rig(&rig, &s.lighting);
+            moving.retain(|r| !matches!(r, Role::Table | Role::Rail));
+            let over = moving.render_over(&cam, true, &base);
+            assert_eq!(full.instance, over.instance, "{scene}");
+            assert_eq!(full.rgb, over.rgb, "{scene}");
+            let bits = |d: &[f32]| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&full.depth), bits(&over.depth), "{scene}");
+            assert!(
+                over.instance.iter().any(|&i| i == instance_id(Role::Object(0))),
+                "{scene}: the object shows"
+            );
+        }
+    }
 
     #[test]
     fn bare_table_depth_is_the_analytic_plane_depth() {

@@ -27,6 +27,19 @@ pub struct DualView {
     pub input_names: Vec<String>,
     /// Output feature names.
     pub output_names: Vec<String>,
+    /// The object (or other group) each sample came from, for
+    /// leave-one-group-out cross-validation (LOOOCV, Sec. 7.3.2).
+    #[serde(default)]
+    pub groups: Option<Groups>,
+}
+
+/// Which group (object) each sample belongs to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Groups {
+    /// Group index of each sample, `0..names.len()`.
+    pub of: Vec<usize>,
+    /// Group names.
+    pub names: Vec<String>,
 }
 
 fn numbered(prefix: &str, n: usize) -> Vec<String> {
@@ -44,6 +57,7 @@ impl DualView {
             class_names: (1..=classes).map(|c| c.to_string()).collect(),
             input_names: numbered("x", din),
             output_names: numbered("y", dout),
+            groups: None,
         }
     }
 
@@ -94,6 +108,7 @@ impl DualView {
             class_names,
             input_names: table.names(&ic),
             output_names: table.names(&oc),
+            groups: None,
         };
         d.check()?;
         Ok(d)
@@ -144,7 +159,27 @@ impl DualView {
         if self.labels.iter().any(|&l| l >= self.class_names.len()) {
             return bad("a label is outside the class list".into());
         }
+        if let Some(g) = &self.groups {
+            if g.of.len() != self.len() {
+                return bad(format!("{} group ids for {} samples", g.of.len(), self.len()));
+            }
+            if g.of.iter().any(|&i| i >= g.names.len()) {
+                return bad("a group id is outside the group list".into());
+            }
+        }
         Ok(())
+    }
+
+    /// Groups the samples by the text of `column` of a CSV file (e.g. the
+    /// `object` column of `afford campaign export`), for leave-one-group-out
+    /// cross-validation; the rows must be those [`DualView::from_csv`] read.
+    pub fn with_groups_from_csv(mut self, path: &Path, column: &str) -> Result<DualView> {
+        let table = Table::read(path)?;
+        let c = table.column(column)?;
+        let (of, names) = table.labels(c)?;
+        self.groups = Some(Groups { of, names });
+        self.check()?;
+        Ok(self)
     }
 }
 

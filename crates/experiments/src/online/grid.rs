@@ -547,6 +547,29 @@ impl Model {
         }
     }
 
+    /// The output view's Sec. 5.3.2.1 relevance (prototypes weighted by
+    /// their wins), for self-supervised learners; empty for the others.
+    pub(crate) fn output_relevances(&self) -> Vec<f64> {
+        match self {
+            Model::SelfSupervised(l) => {
+                let cb = l.output().codebook();
+                let w: Vec<f64> = cb.wins().iter().map(|&w| w as f64).collect();
+                let w = if w.iter().sum::<f64>() > 0.0 {
+                    w
+                } else {
+                    vec![1.0; cb.len()]
+                };
+                afford_relevance::output_view::histogram_relevance(
+                    cb.prototypes(),
+                    cb.dim(),
+                    &w,
+                    &afford_relevance::output_view::THESIS_BINS,
+                )
+            }
+            _ => Vec::new(),
+        }
+    }
+
     /// Scores the four [`Variant`]s on a test fold, and returns the FRC weights.
     pub(crate) fn score(&self, test: &TestSet<'_>, classes: usize) -> Result<([Score; 4], Vec<f64>)> {
         match self {

@@ -40,7 +40,7 @@ mod figures;
 mod grid;
 mod run;
 
-pub use data::DualView;
+pub use data::{DualView, Groups};
 pub use figures::{check_findings, write_figures, FigureSet, Finding};
 pub use grid::{GridLearner, Rates, Score, SsRelevance, Variant};
 pub use run::{append_line, end_table, run_and_write, Preset, Written};
@@ -82,6 +82,11 @@ pub struct OnlineProtocol {
     /// or FC2).
     #[serde(default)]
     pub glvq_gradient: GlvqGradient,
+    /// Leave-one-group-out instead of stratified k-fold: each fold tests on
+    /// all samples of one group of [`DualView::groups`] (one object: the
+    /// LOOOCV of Sec. 7.3.2) and trains on the others; `folds` is then unused.
+    #[serde(default)]
+    pub leave_one_group_out: bool,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -91,7 +96,17 @@ impl OnlineProtocol {
     pub fn check(&self, data: &DualView) -> Result<()> {
         data.check()?;
         self.rates.check()?;
-        if self.folds < 2 {
+        if self.leave_one_group_out {
+            match &data.groups {
+                Some(g) if g.names.len() >= 2 => {}
+                _ => {
+                    return Err(ExperimentError::Usage(format!(
+                        "{}: leave-one-group-out needs samples of at least two groups (objects)",
+                        data.name
+                    )))
+                }
+            }
+        } else if self.folds < 2 {
             return Err(ExperimentError::Usage(format!(
                 "folds = {}: needs at least 2",
                 self.folds
@@ -112,7 +127,7 @@ impl OnlineProtocol {
             ));
         }
         for (c, &n) in data.class_counts().iter().enumerate() {
-            if n < self.folds {
+            if !self.leave_one_group_out && n < self.folds {
                 return Err(ExperimentError::TooFewSamples {
                     class: data.class_names[c].clone(),
                     count: n,
@@ -141,6 +156,10 @@ pub struct RunResult {
     pub training_relevances: Vec<f64>,
     /// FRC weights at the end (sum 1).
     pub frc_relevances: Vec<f64>,
+    /// Output-view relevance at the end (Sec. 5.3.2.1, sum 1; empty for
+    /// fully-supervised learners).
+    #[serde(default)]
+    pub output_relevances: Vec<f64>,
 }
 
 /// Mean and sample standard deviation over runs at each checkpoint.
@@ -183,6 +202,13 @@ pub struct OnlineResult {
     pub curves: Vec<Curve>,
     /// Mean end-of-training relevances per learner: (notation, training λ, FRC λ).
     pub relevances: Vec<(String, Vec<f64>, Vec<f64>)>,
+    /// Output feature names.
+    #[serde(default)]
+    pub output_names: Vec<String>,
+    /// Mean end-of-training output-view relevance (Sec. 5.3.2.1) per
+    /// self-supervised learner: (notation, λ).
+    #[serde(default)]
+    pub output_relevances: Vec<(String, Vec<f64>)>,
     /// Wall-clock seconds.
     pub seconds: f64,
 }
@@ -279,6 +305,7 @@ fn run_one(
         scores,
         training_relevances: model.training_relevances(),
         frc_relevances: frc,
+        output_relevances: model.output_relevances(),
     })
 }
 
@@ -293,7 +320,8 @@ fn run_one(
 /// let data = DualView::three_class(0);
 /// let protocol = OnlineProtocol { folds: 3, trials: 1, epochs: 2, every: 22, rates: Rates::three_class(0.5),
 ///                                 output_relevance_every: Some(66),
-///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted, seed: 1 };
+///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
+///                                 leave_one_group_out: false, seed: 1 };
 /// let learners = [GridLearner::parse("SSSOM").unwrap(), GridLearner::parse("LVQ1").unwrap()];
 /// let r = evaluate_online(&data, &learners, &protocol, &indicatif::ProgressBar::hidden(), &|_| {}).unwrap();
 /// let c = r.curve(learners[0], Variant::ALL[0]).unwrap();
@@ -317,12 +345,18 @@ pub fn evaluate_online(
     let start = std::time::Instant::now();
     let mut folds = Vec::new();
     for trial in 0..protocol.trials {
-        let tests = stratified_kfold(
-            &data.labels,
-            &data.class_names,
-            protocol.folds,
-            derive_seed(protocol.seed, &[trial as u64, 0]),
-        )?;
+        let tests = match (&data.groups, protocol.leave_one_group_out) {
+            (Some(g), true) => (0..g.names.len())
+                .map(|k| (0..data.len()).filter(|&i| g.of[i] == k).collect::<Vec<_>>())
+                .filter(|t| !t.is_empty())
+                .collect(),
+            _ => stratified_kfold(
+                &data.labels,
+                &data.class_names,
+                protocol.folds,
+                derive_seed(protocol.seed, &[trial as u64, 0]),
+            )?,
+        };
         for (f, test) in tests.into_iter().enumerate() {
             folds.push((
                 trial,
@@ -358,6 +392,7 @@ pub fn evaluate_online(
     let points = checkpoints.len() + 1;
     let mut curves = Vec::new();
     let mut relevances = Vec::new();
+    let mut output_relevances = Vec::new();
     for (li, &learner) in learners.iter().enumerate() {
         let runs: Vec<&RunResult> = results.iter().skip(li).step_by(learners.len()).collect();
         for v in Variant::ALL {
@@ -403,6 +438,18 @@ pub fn evaluate_online(
             avg(&|r| &r.training_relevances),
             avg(&|r| &r.frc_relevances),
         ));
+        if learner.is_self_supervised() {
+            let dout = data.output_names.len();
+            let out: Vec<f64> = (0..dout)
+                .map(|l| {
+                    runs.iter()
+                        .map(|r| r.output_relevances.get(l).copied().unwrap_or(0.0))
+                        .sum::<f64>()
+                        / runs.len() as f64
+                })
+                .collect();
+            output_relevances.push((learner.notation(), out));
+        }
     }
     let mean_len =
         folds.iter().map(|(_, _, f)| f.train.len() as f64).sum::<f64>() / folds.len() as f64 * protocol.epochs as f64;
@@ -414,6 +461,8 @@ pub fn evaluate_online(
         switch_at: mean_len * protocol.rates.switch,
         curves,
         relevances,
+        output_names: data.output_names.clone(),
+        output_relevances,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -462,6 +511,7 @@ mod tests {
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
             glvq_gradient: GlvqGradient::AsPrinted,
+            leave_one_group_out: false,
             seed: 4,
         }
     }

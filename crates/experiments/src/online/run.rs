@@ -58,6 +58,7 @@ impl Preset {
                 rates: Rates::three_class(switch),
                 output_relevance_every: Some(per_epoch),
                 glvq_gradient: GlvqGradient::AsPrinted,
+                leave_one_group_out: false,
                 seed,
             },
             learners: GridLearner::SELF_SUPERVISED
@@ -112,6 +113,7 @@ impl Preset {
                 rates: Rates::five_class(alpha, alpha),
                 output_relevance_every: Some((planned / 10).max(1)),
                 glvq_gradient: GlvqGradient::AsPrinted,
+                leave_one_group_out: false,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -250,6 +252,7 @@ mod tests {
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
             glvq_gradient: GlvqGradient::AsPrinted,
+            leave_one_group_out: false,
             seed: 2,
         };
         let learners = GridLearner::parse_list("SOM<=>SOM,SSSOM,LVQ1").unwrap();
