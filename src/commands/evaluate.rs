@@ -64,6 +64,11 @@ pub struct EvaluateArgs {
     /// `as-printed` or `relevance-weighted` (see `afford reproduce --help`).
     #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
+    /// Whether the meta-clustering counts a validity index's vote for the top
+    /// of its k range (`count`, Eq. 4.32 as printed) or drops it (`ignore`,
+    /// the default; docs/kstar.md).
+    #[arg(long, default_value = "ignore", value_parser = super::reproduce::parse_edge_votes)]
+    pub edge_votes: afford_learner::meta::EdgeVotes,
     /// Output folder.
     #[arg(long, default_value = "out/evaluate")]
     pub out: PathBuf,
@@ -132,6 +137,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
         }),
         glvq_gradient: a.glvq_gradient,
         leave_one_group_out: false,
+        edge_votes: a.edge_votes,
         seed: a.seed,
     };
     protocol.rates.check().map_err(|e| match e {
@@ -237,6 +243,7 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     let mut text = String::new();
     for mut p in presets {
         p.protocol.glvq_gradient = a.glvq_gradient;
+        p.protocol.edge_votes = a.edge_votes;
         if let Some(t) = a.trials {
             p.protocol.trials = t;
         }

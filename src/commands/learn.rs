@@ -87,6 +87,11 @@ pub struct LearnArgs {
     /// Seed of every random draw (initialisation, sample order, split, generated data).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Whether the meta-clustering counts a validity index's vote for the top
+    /// of its k range (`count`, Eq. 4.32 as printed) or drops it (`ignore`,
+    /// the default; docs/kstar.md).
+    #[arg(long, default_value = "ignore", value_parser = super::reproduce::parse_edge_votes)]
+    pub edge_votes: afford_learner::meta::EdgeVotes,
     /// Where to save the trained learner (rewritten after every epoch).
     #[arg(long, default_value = "afford-learner.json")]
     pub save: PathBuf,
@@ -250,6 +255,7 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
         };
     }
     params.seed = a.seed;
+    params.meta.edge_votes = a.edge_votes;
     if !a.fixed_output_metric {
         params = params.with_output_relevance(train.len().max(1) as u64);
     }

@@ -93,6 +93,21 @@ pub struct ReproduceArgs {
     /// it holds none].
     #[arg(long)]
     pub campaign: Option<PathBuf>,
+    /// For synthetic, synthetic-5class, katana and kuka: whether the
+    /// meta-clustering counts a validity index's vote for the top of its k
+    /// range (`count`, Eq. 4.32 as printed) or drops it (`ignore`, the
+    /// default; docs/kstar.md).
+    #[arg(long, default_value = "ignore", value_parser = parse_edge_votes)]
+    pub edge_votes: afford_learner::meta::EdgeVotes,
+}
+
+/// `--edge-votes`'s parser.
+pub fn parse_edge_votes(s: &str) -> Result<afford_learner::meta::EdgeVotes, String> {
+    match s {
+        "count" => Ok(afford_learner::meta::EdgeVotes::Count),
+        "ignore" => Ok(afford_learner::meta::EdgeVotes::Ignore),
+        other => Err(format!("`{other}`: expected count or ignore")),
+    }
 }
 
 /// `--glvq-gradient`'s parser.
@@ -291,7 +306,7 @@ fn robot(a: ReproduceArgs) -> Result<(), CliError> {
         a.seed
     );
     if kuka {
-        let s = kuka_staged(&out, &log, trials, a.seed, &pb).map_err(usage)?;
+        let s = kuka_staged(&out, &log, trials, a.seed, a.edge_votes, &pb).map_err(usage)?;
         md.push_str(&format!(
             "Output features after stage 1: {}\n\nInput features after stage 2: {}\n\nOutput features after stage 2: {}\n\n## Stage 3 (50 epochs)\n\n{}\n",
             s.output_after_1.join(", "),
@@ -302,7 +317,7 @@ fn robot(a: ReproduceArgs) -> Result<(), CliError> {
     } else {
         for e in katana_experiments(trials) {
             let data = dual_view(&log, &e.input, &e.output).map_err(usage)?;
-            let (r, _) = run_experiment(&out, &data, &e, a.seed, &pb).map_err(usage)?;
+            let (r, _) = run_experiment(&out, &data, &e, a.seed, a.edge_votes, &pb).map_err(usage)?;
             let top: Vec<String> = r
                 .top_input_features
                 .iter()

@@ -19,6 +19,7 @@ fn bench(c: &mut Criterion) {
         output_relevance_every: Some(89),
         glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
         leave_one_group_out: false,
+        edge_votes: afford_learner::meta::EdgeVotes::Ignore,
         seed: 1,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();

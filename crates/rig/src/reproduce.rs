@@ -24,6 +24,7 @@ use afford_experiments::online::{
 };
 use afford_experiments::plot::{line_bands, relevance_bars, Band};
 use afford_learner::lvq::GlvqGradient;
+use afford_learner::meta::EdgeVotes;
 use afford_relevance::staged::select_above_mean_sd;
 use indicatif::ProgressBar;
 use serde::Serialize;
@@ -188,6 +189,7 @@ pub fn run_experiment(
     data: &DualView,
     e: &Experiment,
     seed: u64,
+    edge_votes: EdgeVotes,
     progress: &ProgressBar,
 ) -> Result<(ExperimentResult, OnlineResult)> {
     let learners = e
@@ -204,6 +206,7 @@ pub fn run_experiment(
         output_relevance_every: None,
         glvq_gradient: GlvqGradient::default(),
         leave_one_group_out: true,
+        edge_votes,
         seed,
     };
     let runs: Mutex<Vec<RunResult>> = Mutex::new(Vec::new());
@@ -386,7 +389,14 @@ fn reduce(names: &[String], lambda: &[f64], groups: &[&str]) -> Vec<String> {
 
 /// Sec. 7.4.2 on a KUKA campaign: three stages of LOOOCV, writing each
 /// under `dir/stage-N/`. `trials` per stage (10 in the thesis).
-pub fn kuka_staged(dir: &Path, log: &Log, trials: usize, seed: u64, progress: &ProgressBar) -> Result<StagedResult> {
+pub fn kuka_staged(
+    dir: &Path,
+    log: &Log,
+    trials: usize,
+    seed: u64,
+    edge_votes: EdgeVotes,
+    progress: &ProgressBar,
+) -> Result<StagedResult> {
     let rates = Rates::five_class(0.1, 0.5);
     let stage = |tag: &str, input: String, output: String, epochs: usize, learners: Vec<String>| Experiment {
         tag: tag.into(),
@@ -401,17 +411,17 @@ pub fn kuka_staged(dir: &Path, log: &Log, trials: usize, seed: u64, progress: &P
     let ss = vec!["SSLVQ".to_string()];
     let e1 = stage("stage-1", "O1c..O49c".into(), "E1b..E49c".into(), 10, ss.clone());
     let d1 = dual_view(log, &e1.input, &e1.output)?;
-    let (_, r1) = run_experiment(dir, &d1, &e1, seed, progress)?;
+    let (_, r1) = run_experiment(dir, &d1, &e1, seed, edge_votes, progress)?;
     let out1 = reduce(&d1.output_names, &r1.output_relevances[0].1, &["c", "b"]);
     let e2 = stage("stage-2", e1.input.clone(), out1.join(","), 10, ss);
     let d2 = dual_view(log, &e2.input, &e2.output)?;
-    let (_, r2) = run_experiment(dir, &d2, &e2, seed, progress)?;
+    let (_, r2) = run_experiment(dir, &d2, &e2, seed, edge_votes, progress)?;
     let in2 = reduce(&d2.input_names, &r2.relevances[0].2, &["c"]);
     let out2 = reduce(&d2.output_names, &r2.output_relevances[0].1, &["c", "b"]);
     let all: Vec<String> = KATANA_LEARNERS.iter().map(|s| s.to_string()).collect();
     let e3 = stage("stage-3", in2.join(","), out2.join(","), 50, all);
     let d3 = dual_view(log, &e3.input, &e3.output)?;
-    let (last, _) = run_experiment(dir, &d3, &e3, seed, progress)?;
+    let (last, _) = run_experiment(dir, &d3, &e3, seed, edge_votes, progress)?;
     Ok(StagedResult {
         output_after_1: out1,
         input_after_2: in2,

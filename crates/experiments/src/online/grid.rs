@@ -343,6 +343,7 @@ pub(crate) struct BuildSpec<'a> {
     pub train_outputs: &'a [Vec<f64>],
     pub output_relevance_every: Option<u64>,
     pub glvq_gradient: GlvqGradient,
+    pub edge_votes: afford_learner::meta::EdgeVotes,
 }
 
 /// A trained model of the grid.
@@ -394,6 +395,7 @@ impl GridLearner {
                 p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(spec.train_outputs)?);
                 p.seed = spec.seed;
                 p.glvq_gradient = spec.glvq_gradient;
+                p.meta.edge_votes = spec.edge_votes;
                 let m = p.input.rows * p.input.cols;
                 let rule = relevance.rule(spec.rates.beta, m, din);
                 Ok(Model::SelfSupervised(SelfSupervisedLearner::with_relevance(p, rule)?))

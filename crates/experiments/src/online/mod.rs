@@ -87,8 +87,16 @@ pub struct OnlineProtocol {
     /// LOOOCV of Sec. 7.3.2) and trains on the others; `folds` is then unused.
     #[serde(default)]
     pub leave_one_group_out: bool,
+    /// Whether the meta-clustering counts validity-index votes for the top
+    /// of its range (`afford_learner::meta::EdgeVotes`; default: ignore them).
+    #[serde(default = "edge_votes_default")]
+    pub edge_votes: afford_learner::meta::EdgeVotes,
     /// Seed of every random draw.
     pub seed: u64,
+}
+
+fn edge_votes_default() -> afford_learner::meta::EdgeVotes {
+    afford_learner::meta::MetaClusterParams::default().edge_votes
 }
 
 impl OnlineProtocol {
@@ -268,6 +276,7 @@ fn run_one(
         train_outputs: &train_outputs,
         output_relevance_every: protocol.output_relevance_every,
         glvq_gradient: protocol.glvq_gradient,
+        edge_votes: protocol.edge_votes,
     })?;
     let test = TestSet {
         train_outputs: &train_outputs,
@@ -321,7 +330,8 @@ fn run_one(
 /// let protocol = OnlineProtocol { folds: 3, trials: 1, epochs: 2, every: 22, rates: Rates::three_class(0.5),
 ///                                 output_relevance_every: Some(66),
 ///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
-///                                 leave_one_group_out: false, seed: 1 };
+///                                 leave_one_group_out: false,
+///                                 edge_votes: afford_learner::meta::EdgeVotes::Ignore, seed: 1 };
 /// let learners = [GridLearner::parse("SSSOM").unwrap(), GridLearner::parse("LVQ1").unwrap()];
 /// let r = evaluate_online(&data, &learners, &protocol, &indicatif::ProgressBar::hidden(), &|_| {}).unwrap();
 /// let c = r.curve(learners[0], Variant::ALL[0]).unwrap();
@@ -512,6 +522,7 @@ mod tests {
             output_relevance_every: Some(66),
             glvq_gradient: GlvqGradient::AsPrinted,
             leave_one_group_out: false,
+            edge_votes: afford_learner::meta::EdgeVotes::Ignore,
             seed: 4,
         }
     }

@@ -59,6 +59,7 @@ impl Preset {
                 output_relevance_every: Some(per_epoch),
                 glvq_gradient: GlvqGradient::AsPrinted,
                 leave_one_group_out: false,
+                edge_votes: afford_learner::meta::EdgeVotes::Ignore,
                 seed,
             },
             learners: GridLearner::SELF_SUPERVISED
@@ -114,6 +115,7 @@ impl Preset {
                 output_relevance_every: Some((planned / 10).max(1)),
                 glvq_gradient: GlvqGradient::AsPrinted,
                 leave_one_group_out: false,
+                edge_votes: afford_learner::meta::EdgeVotes::Ignore,
                 seed,
             },
             learners: Self::five_class_learners(),
@@ -253,6 +255,7 @@ mod tests {
             output_relevance_every: Some(66),
             glvq_gradient: GlvqGradient::AsPrinted,
             leave_one_group_out: false,
+            edge_votes: afford_learner::meta::EdgeVotes::Ignore,
             seed: 2,
         };
         let learners = GridLearner::parse_list("SOM<=>SOM,SSSOM,LVQ1").unwrap();

@@ -55,6 +55,30 @@ pub struct MetaClusterParams {
     pub restarts: usize,
     /// Maximum number of Lloyd iterations per restart; default 100.
     pub max_iterations: usize,
+    /// Whether an index whose best value lies at the top of the range
+    /// (`k = K`) votes. An optimum at the edge of the searched range is no
+    /// optimum the index found — the index is still improving when the
+    /// search stops — and on a SOM codebook Calinski–Harabasz grows with
+    /// `k` by construction (a codebook is a continuum of prototypes, so
+    /// `tr B` keeps rising), voting `K` every time (`docs/kstar.md`).
+    /// `EdgeVotes::Ignore` (the default) drops such votes; `Count` is
+    /// Eq. 4.32 as printed. Models saved before the option load with `Count`.
+    #[serde(default = "edge_votes_before_the_option")]
+    pub edge_votes: EdgeVotes,
+}
+
+/// What to do with a validity index's vote for the largest `k` of the range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EdgeVotes {
+    /// Every vote counts (Eq. 4.32 as printed).
+    Count,
+    /// A vote for `k = K` is no vote.
+    Ignore,
+}
+
+fn edge_votes_before_the_option() -> EdgeVotes {
+    EdgeVotes::Count
 }
 
 impl Default for MetaClusterParams {
@@ -63,6 +87,7 @@ impl Default for MetaClusterParams {
             max_k: 10,
             restarts: 5,
             max_iterations: 100,
+            edge_votes: EdgeVotes::Ignore,
         }
     }
 }
@@ -138,7 +163,8 @@ pub struct MetaClustering {
     pub candidates: Vec<Candidate>,
     /// Each index's chosen `k` (`f_1 .. f_5` of Eq. 4.32), in the order of
     /// [`ValidityIndex::ALL`]; an index that is NaN for every candidate
-    /// casts no vote and is absent.
+    /// casts no vote and is absent, and so is one that voted for `K` under
+    /// [`EdgeVotes::Ignore`].
     pub votes: Vec<(ValidityIndex, usize)>,
 }
 
@@ -154,7 +180,8 @@ pub struct MetaClustering {
 ///    `k + 1` partitions) and the silhouette index (Eq. 4.31).
 /// 4. Votes (Eq. 4.32): Davies–Bouldin votes for its smallest value, the
 ///    others for their largest; NaN values are skipped; `+INFINITY` counts as
-///    an extreme value. **Tie-breaks**: an index whose best value is shared by
+///    an extreme value. Under [`EdgeVotes::Ignore`] (the default) a vote for
+///    `k = K` is dropped when `K > 2`. **Tie-breaks**: an index whose best value is shared by
 ///    several `k` votes for the smallest of them, and `k*` is the `k` with
 ///    most votes, the smallest such `k` on a tie (the most parsimonious
 ///    partition). If no index voted (impossible on valid input: DB is never
@@ -211,7 +238,10 @@ pub fn meta_cluster<R: Rng + ?Sized>(
         })
         .collect();
 
-    let votes = vote(&candidates);
+    let mut votes = vote(&candidates);
+    if params.edge_votes == EdgeVotes::Ignore && max_k > 2 {
+        votes.retain(|&(_, k)| k < max_k);
+    }
     let k_star = winner(&votes, max_k);
     let clustering = clusterings.into_iter().nth(k_star - 1).expect("k* is within 2..=K");
     Ok(MetaClustering {
@@ -318,6 +348,46 @@ mod tests {
     fn same_partition(a: &[usize], b: &[usize]) -> bool {
         let n = a.len();
         (0..n).all(|i| (0..n).all(|j| (a[i] == a[j]) == (b[i] == b[j])))
+    }
+
+    #[test]
+    fn a_vote_at_the_top_of_the_range_is_no_vote_by_default() {
+        let votes = vec![
+            (ValidityIndex::DaviesBouldin, 10),
+            (ValidityIndex::Dunn, 2),
+            (ValidityIndex::CalinskiHarabasz, 10),
+            (ValidityIndex::KrzanowskiLai, 3),
+            (ValidityIndex::Silhouette, 2),
+        ];
+        // Eq. 4.32: most votes, the smallest k on a tie (2 and 10 have two each)
+        assert_eq!(winner(&votes, 10), 2);
+        let mut v = votes.clone();
+        v[1].1 = 3;
+        assert_eq!(winner(&v, 10), 3, "3 has two votes, 10 has two: the smallest wins");
+        v[4].1 = 10;
+        assert_eq!(winner(&v, 10), 10, "as printed, three votes at the edge win");
+        // on points whose CH keeps growing, the edge vote is dropped
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        // a continuum: points along a line, as a SOM codebook lies
+        let pts: Vec<f64> = (0..40)
+            .flat_map(|i| [i as f64 / 39.0, 0.01 * normal(&mut rng)])
+            .collect();
+        let count = MetaClusterParams {
+            edge_votes: EdgeVotes::Count,
+            ..Default::default()
+        };
+        let m = meta_cluster(&pts, 2, &count, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let ignore = meta_cluster(
+            &pts,
+            2,
+            &MetaClusterParams::default(),
+            &mut ChaCha8Rng::seed_from_u64(1),
+        )
+        .unwrap();
+        let at_edge = m.votes.iter().filter(|&&(_, k)| k == 10).count();
+        assert!(at_edge > 0, "some index votes the edge on a continuum: {:?}", m.votes);
+        assert!(ignore.votes.iter().all(|&(_, k)| k < 10), "{:?}", ignore.votes);
+        assert_eq!(ignore.votes.len() + at_edge, m.votes.len());
     }
 
     fn recovers(true_k: usize, seed: u64) {
