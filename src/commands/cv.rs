@@ -16,12 +16,17 @@ use super::CliError;
 /// Arguments of `afford cv`.
 #[derive(Debug, clap::Args)]
 pub struct CvArgs {
-    /// A CSV file with a header row; every column but the label must be numeric.
+    /// A CSV file with a header row (e.g. `afford campaign export`'s).
     #[arg(long)]
     pub data: PathBuf,
     /// The label column (header name or 0-based index).
     #[arg(long)]
     pub label: String,
+    /// The feature columns by name, index or range (`O1a..O36b`) [default:
+    /// every column but the label, which must then all be numeric]; the
+    /// others may hold text.
+    #[arg(long)]
+    pub input: Option<String>,
     /// Comma-separated learners: LVQ1, RLVQ1, FC1LVQ1, FC2LVQ1, GLVQ, GRLVQ, FC1GLVQ, FC2GLVQ, SRNG.
     #[arg(long, default_value = "LVQ1,RLVQ1,FC1LVQ1,FC2LVQ1,GLVQ,GRLVQ,FC1GLVQ,FC2GLVQ")]
     pub learners: String,
@@ -74,7 +79,7 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
             a.prototypes
         )));
     }
-    let data = Dataset::from_csv(&a.data, &a.label)?;
+    let data = Dataset::from_csv_columns(&a.data, &a.label, a.input.as_deref())?;
     if a.prototypes < data.classes() {
         return Err(CliError::Usage(format!(
             "--prototypes {}: {} has {} classes, and every class needs at least one prototype",

@@ -293,10 +293,37 @@ impl Dataset {
         Self::from_table(&table, label_column)
     }
 
+    /// As [`Dataset::from_csv`], with the feature columns chosen by
+    /// `input` (names, indices and ranges as [`Table::columns`] reads them;
+    /// `None`: every column but the label). Columns not chosen may hold
+    /// text, such as a campaign export's `trial` and `object`.
+    pub fn from_csv_columns(path: impl AsRef<Path>, label_column: &str, input: Option<&str>) -> Result<Dataset> {
+        let table = Table::read(path.as_ref())?;
+        Self::from_table_columns(&table, label_column, input)
+    }
+
     /// As [`Dataset::from_csv`], from a table already read.
     pub fn from_table(table: &Table, label_column: &str) -> Result<Dataset> {
+        Self::from_table_columns(table, label_column, None)
+    }
+
+    /// As [`Dataset::from_csv_columns`], from a table already read.
+    pub fn from_table_columns(table: &Table, label_column: &str, input: Option<&str>) -> Result<Dataset> {
         let label = table.column(label_column)?;
-        let columns: Vec<usize> = (0..table.headers().len()).filter(|&c| c != label).collect();
+        let columns: Vec<usize> = match input {
+            None => (0..table.headers().len()).filter(|&c| c != label).collect(),
+            Some(sel) => {
+                let c = table.columns(&crate::table::ColumnSelection(sel.to_string()))?;
+                if c.contains(&label) {
+                    return Err(DataError::Malformed {
+                        path: table.source().to_string(),
+                        message: format!("the label column `{label_column}` is also among the --input features"),
+                    }
+                    .into());
+                }
+                c
+            }
+        };
         if columns.is_empty() {
             return Err(DataError::Malformed {
                 path: table.source().to_string(),
@@ -442,5 +469,21 @@ mod tests {
         assert!(csv("kind\nx\ny\n", "kind").is_err());
         let e = csv("a,b,kind\n1,2,x\n\nNA,?,y\n", "kind").unwrap_err().to_string();
         assert!(e.starts_with("user.csv:4: every feature"), "{e}");
+    }
+
+    #[test]
+    fn chosen_columns_leave_text_columns_out() {
+        let text = "trial,object,O1,O2,label\nt0,can,1,2,rolling\nt1,book,3,4,non-rolling\n";
+        let table = Table::from_reader(text.as_bytes(), "export.csv").unwrap();
+        let d = Dataset::from_table_columns(&table, "label", Some("O1..O2")).unwrap();
+        assert_eq!(d.feature_names, vec!["O1", "O2"]);
+        assert_eq!(d.features[1], vec![3.0, 4.0]);
+        // without a selection the text columns are features, and an error
+        let e = Dataset::from_table(&table, "label").unwrap_err().to_string();
+        assert!(e.contains("`trial`") && e.contains("t0"), "{e}");
+        let e = Dataset::from_table_columns(&table, "label", Some("O1,label"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("label column"), "{e}");
     }
 }

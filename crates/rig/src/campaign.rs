@@ -340,7 +340,11 @@ pub fn run(
             )));
         }
         let spec = spec.ok_or_else(|| RigError::Usage("a new campaign needs its settings".into()))?;
-        let scene_str = scene_path.display().to_string();
+        // Absolute, so that `--resume` and `merge` find the scene from any folder.
+        let scene_str = std::fs::canonicalize(scene_path)
+            .unwrap_or_else(|_| scene_path.to_path_buf())
+            .display()
+            .to_string();
         let scene = load_scene(&scene_str)?;
         if scene.name != spec.scene {
             return Err(RigError::Usage(format!(

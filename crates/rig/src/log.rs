@@ -35,7 +35,7 @@ pub struct Header {
     pub format: String,
     /// [`VERSION`].
     pub version: u32,
-    /// The scene file the campaign ran (as given).
+    /// The scene file the campaign ran (absolute where it could be resolved).
     pub scene_path: String,
     /// The campaign.
     pub spec: CampaignSpec,
