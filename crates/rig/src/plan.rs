@@ -29,6 +29,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, RigError};
 use crate::truth::LabelScheme;
 
+/// The most trials one campaign plans (its plan is held in memory).
+pub const MAX_TRIALS: usize = 10_000_000;
+
 /// The order in which the robot pushes the planned trials.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -274,6 +277,13 @@ impl CampaignSpec {
     pub fn check(&self) -> Result<()> {
         if self.objects.iter().all(|o| o.trials == 0) {
             return Err(RigError::Usage("trials per object: the campaign has no trial".into()));
+        }
+        let total: u128 = self.objects.iter().map(|o| o.trials as u128).sum();
+        if total > MAX_TRIALS as u128 {
+            return Err(RigError::Usage(format!(
+                "trials per object: {total} trials in all; a campaign plans at most {MAX_TRIALS} \
+                 (split a larger one into campaigns with different --seed)"
+            )));
         }
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
             return Err(RigError::Usage(format!("alpha {}: must be in (0, 1]", self.alpha)));
