@@ -3,7 +3,7 @@
 Reads a campaign export (`afford campaign export`) and prints, under
 leave-one-object-out cross-validation, the accuracy of a logistic regression
 (standardised features) predicting the label from the effect features and
-from the object features, and the per-label means of the effect features.
+from the object features, and the per-label and per-object means of the effect features.
 It is a check on the data a campaign produced, not part of any test.
 
     pip install pandas scikit-learn
@@ -44,6 +44,7 @@ def main():
         print(f"{name:16} LOOOCV logistic-regression accuracy {s.mean():.3f}  per left-out object {s.round(2).tolist()}")
     pd.set_option("display.width", 200)
     print(d.groupby("label")[effects].mean().round(4).to_string())
+    print(d.groupby("object")[effects].mean().round(4).to_string())
 
 
 if __name__ == "__main__":

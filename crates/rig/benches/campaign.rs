@@ -35,6 +35,7 @@ fn bench(c: &mut Criterion) {
             perception: PerceiveParams::default(),
             labels,
             keep_frames: None,
+            examples: Default::default(),
         };
         g.bench_function(format!("observe_one_trial/{name}"), |b| {
             b.iter(|| observe(&s, &t, &opts).expect("trial"))

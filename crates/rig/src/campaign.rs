@@ -158,8 +158,7 @@ impl Consumer {
                 }
             }
             if self.learns {
-                self.learner.learn(&f.object, &f.effect)?;
-                self.scorer.add(self.learner.output_of(&f.effect), c.truth.class);
+                self.learn_from(f, c.truth.class)?;
                 learned = true;
             }
         }
@@ -173,6 +172,13 @@ impl Consumer {
             learned,
             truth: c.truth,
         })
+    }
+
+    /// One update of the learner, and the scorer's memory of the trial's true class.
+    fn learn_from(&mut self, f: &Features, class: usize) -> Result<()> {
+        self.learner.learn(&f.object, &f.effect)?;
+        self.scorer.add(self.learner.output_of(&f.effect), class);
+        Ok(())
     }
 
     fn count(&mut self, failed: bool, correct: Option<bool>) {
@@ -193,8 +199,7 @@ impl Consumer {
                     r.planned.trial
                 ))
             })?;
-            self.learner.learn(&f.object, &f.effect)?;
-            self.scorer.add(self.learner.output_of(&f.effect), r.truth.class);
+            self.learn_from(f, r.truth.class)?;
         }
         self.count(r.failure.is_some(), r.prediction.as_ref().map(|p| p.correct));
         Ok(())
@@ -306,7 +311,7 @@ pub fn run(
 ) -> Result<Log> {
     std::fs::create_dir_all(dir).map_err(|e| RigError::io(dir, e))?;
     let log_path = dir.join(LOG_FILE);
-    let (header, scene, earlier, mut writer) = if opts.resume {
+    let (header, scene, earlier) = if opts.resume {
         if !log_path.exists() {
             return Err(RigError::Usage(format!(
                 "--resume: {} does not exist; start the campaign without --resume",
@@ -330,8 +335,7 @@ pub fn run(
             )));
         }
         let scene = load_scene(&log.header.scene_path)?;
-        let w = LogWriter::append_to(&log_path)?;
-        (log.header, scene, log.trials, w)
+        (log.header, scene, log.trials)
     } else {
         if log_path.exists() {
             return Err(RigError::Usage(format!(
@@ -363,14 +367,17 @@ pub fn run(
             shard: opts.shard,
             frozen_model: opts.frozen.as_ref().map(|f| f.model.display().to_string()),
         };
-        // Check the learner's settings before the first push.
-        consumer_for(&header, opts.frozen.as_ref())?;
-        let w = LogWriter::create(&log_path, &header)?;
-        (header, scene, Vec::new(), w)
+        (header, scene, Vec::new())
     };
     let spec = header.spec.clone();
     let todo = shard_trials(&spec, header.shard);
+    // The learner's settings are checked here, before a new log exists.
     let mut consumer = consumer_for(&header, opts.frozen.as_ref())?;
+    let mut writer = if opts.resume {
+        LogWriter::append_to(&log_path)?
+    } else {
+        LogWriter::create(&log_path, &header)?
+    };
     consumer.progress.total = todo.len();
     for (r, t) in earlier.iter().zip(&todo) {
         if r.planned != *t {
@@ -393,11 +400,19 @@ pub fn run(
             todo.len()
         )));
     }
+    // Example frames of the first trial of each object not logged yet.
+    let mut seen: std::collections::BTreeSet<&str> = todo[..earlier.len()].iter().map(|t| t.object.as_str()).collect();
+    let examples = todo[earlier.len()..]
+        .iter()
+        .filter(|t| opts.examples && seen.insert(t.object.as_str()))
+        .map(|t| t.trial)
+        .collect();
     let observe_opts = ObserveOptions {
         video_size: spec.video_size.map(|[w, h]| (w, h)),
         perception: opts.perception,
         labels: spec.labels,
         keep_frames: opts.keep_frames.then(|| dir.join("trials")),
+        examples,
     };
     let timing_path = dir.join(TIMING_FILE);
     let mut timing = std::fs::OpenOptions::new()
@@ -409,8 +424,6 @@ pub fn run(
         writeln!(timing, "trial,simulate_s,perceive_s,learn_s").map_err(|e| RigError::io(&timing_path, e))?;
     }
     let model_path = dir.join(MODEL_FILE);
-    let mut first_of: std::collections::BTreeSet<String> =
-        todo[..earlier.len()].iter().map(|t| t.object.clone()).collect();
     let mut trials = earlier;
     observe_in_order(&scene, &todo[trials.len()..], &observe_opts, opts.threads, |o| {
         let start = Instant::now();
@@ -426,8 +439,8 @@ pub fn run(
             record.planned.trial, o.times.simulate, o.times.perceive, learn_s
         )
         .map_err(|e| RigError::io(&timing_path, e))?;
-        if opts.examples && first_of.insert(o.trial.object.clone()) {
-            write_example_frames(&dir.join("report").join("frames"), &o)?;
+        if let Some(ex) = &o.examples {
+            write_example_frames(&dir.join("report").join("frames"), &o.trial, ex)?;
         }
         on_trial(&record, &consumer.progress);
         trials.push(record);

@@ -59,11 +59,18 @@ pub struct Observed {
     pub truth: TruthRecord,
     /// Where the time went.
     pub times: StageTimes,
-    /// What perception found, for the report's example frames (not logged).
-    pub perception: Option<Box<TrialPerception>>,
-    /// The first video frame, for the report's example frames (not logged).
+    /// The frames a report shows, for the trials [`ObserveOptions::examples`] names (not logged).
+    pub examples: Option<Box<ExampleFrames>>,
+}
+
+/// What the report shows of one trial.
+#[derive(Debug, Clone)]
+pub struct ExampleFrames {
+    /// What perception found (the tracked path, the pre-push mask), if it succeeded.
+    pub perception: Option<TrialPerception>,
+    /// The first video frame.
     pub first_frame: Option<image::RgbImage>,
-    /// The depth camera's pre-push depth, for the report's example frames (not logged).
+    /// The depth camera's pre-push depth.
     pub depth_before: Option<afford_perception::cloud::DepthImage>,
 }
 
@@ -78,6 +85,8 @@ pub struct ObserveOptions {
     pub labels: LabelScheme,
     /// Write each trial as a trial folder (`afford push`'s layout) under this folder.
     pub keep_frames: Option<std::path::PathBuf>,
+    /// The trials whose frames the report shows ([`Observed::examples`]).
+    pub examples: std::collections::BTreeSet<usize>,
 }
 
 fn camera(info: &afford_sim::camera::CameraInfo, name: &str) -> Camera {
@@ -179,32 +188,32 @@ pub fn observe(scene: &Scene, t: &PlannedTrial, opts: &ObserveOptions) -> Result
     let rec = recording(&name, &trial.sensors)?;
     let perceived = perceive_recording(&rec, &opts.perception);
     let perceive = start.elapsed().as_secs_f64();
-    let depth_before = rec.before.iter().find_map(|s| s.depth.clone());
-    let first_frame = rec
-        .video
-        .as_ref()
-        .and_then(|v| v.frames.first())
-        .and_then(|f| f.colour.clone());
-    let (features, perception) = match perceived {
-        Ok(p) => (
-            Ok(Features {
-                object: p.object_features.values().to_vec(),
-                effect: p.effect_features.values().to_vec(),
-                contact_frame: p.contact_frame,
-            }),
-            Some(Box::new(p)),
-        ),
-        Err(e) => (Err(e.to_string()), None),
+    let features = match &perceived {
+        Ok(p) => Ok(Features {
+            object: p.object_features.values().to_vec(),
+            effect: p.effect_features.values().to_vec(),
+            contact_frame: p.contact_frame,
+        }),
+        Err(e) => Err(e.to_string()),
     };
+    let examples = opts.examples.contains(&t.trial).then(|| {
+        Box::new(ExampleFrames {
+            perception: perceived.ok(),
+            first_frame: rec
+                .video
+                .as_ref()
+                .and_then(|v| v.frames.first())
+                .and_then(|f| f.colour.clone()),
+            depth_before: rec.before.iter().find_map(|s| s.depth.clone()),
+        })
+    });
     Ok(Observed {
         trial: t.clone(),
         jitter: trial.truth.ground.jitter,
         features,
         truth,
         times: StageTimes { simulate, perceive },
-        perception,
-        first_frame,
-        depth_before,
+        examples,
     })
 }
 
@@ -238,9 +247,9 @@ pub fn rig_of(scene: &Scene) -> Result<Rig> {
 /// Writes a trial's frames for a person to look at: the first video frame
 /// with the tracked path drawn on it, the pre-push object mask, and the
 /// pre-push depth as a false-colour preview (near = warm).
-pub fn write_example_frames(dir: &Path, o: &Observed) -> Result<()> {
+pub fn write_example_frames(dir: &Path, t: &PlannedTrial, o: &ExampleFrames) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| RigError::io(dir, e))?;
-    let stem = format!("{}-{}", o.trial.object, o.trial.pose);
+    let stem = format!("{}-{}", t.object, t.pose);
     let save = |img: &image::RgbImage, name: &str| -> Result<()> {
         let p = dir.join(format!("{stem}_{name}.png"));
         img.save(&p).map_err(|e| RigError::io(&p, e))

@@ -235,6 +235,15 @@ pub fn trajectories_plot(log: &Log, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A perception failure's reason without its figures: the first clause,
+/// cut before the first number ("no arm–object contact detected in 64
+/// frames (…)" → "no arm–object contact detected").
+fn reason_kind(reason: &str) -> &str {
+    let head = reason.split(':').next().unwrap_or(reason);
+    let head = &head[..head.find(|c: char| c.is_ascii_digit()).unwrap_or(head.len())];
+    head.trim().trim_end_matches(" in").trim()
+}
+
 fn write(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|e| RigError::io(path, e))
 }
@@ -373,6 +382,28 @@ pub fn write_report(dir: &Path, log: &Log) -> Result<PathBuf> {
         let _ = writeln!(md, " {f} |");
     }
     let _ = writeln!(md);
+    if s.failures > 0 {
+        let _ = writeln!(md, "## Perception failures\n");
+        let mut by_pose: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+        let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
+        for r in &log.trials {
+            let e = by_pose.entry(&r.planned.pose).or_default();
+            e.0 += 1;
+            if let Some(f) = &r.failure {
+                e.1 += 1;
+                *by_reason.entry(reason_kind(f)).or_default() += 1;
+            }
+        }
+        let _ = writeln!(md, "| pose | trials | failures |\n| --- | --- | --- |");
+        for (pose, (n, f)) in &by_pose {
+            let _ = writeln!(md, "| {pose} | {n} | {f} |");
+        }
+        let _ = writeln!(md, "\n| reason | trials |\n| --- | --- |");
+        for (reason, n) in &by_reason {
+            let _ = writeln!(md, "| {reason} | {n} |");
+        }
+        let _ = writeln!(md, "\nEvery failure's full reason is in `predictions.csv`.\n");
+    }
     for (caption, file) in &images {
         let _ = writeln!(md, "![{caption}]({file})\n\n*{caption}.*\n");
     }
@@ -404,4 +435,25 @@ pub fn write_report(dir: &Path, log: &Log) -> Result<PathBuf> {
     let p = out.join("report.md");
     write(&p, &md)?;
     Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reason_kind;
+
+    #[test]
+    fn failure_reasons_are_grouped_without_their_figures() {
+        assert_eq!(
+            reason_kind("no arm–object contact detected in 64 frames (largest jump 47 pixels)"),
+            "no arm–object contact detected"
+        );
+        assert_eq!(
+            reason_kind("quadric fit failed: the object surface is near-vertical (plane normal z 0.1 < 0.3)"),
+            "quadric fit failed"
+        );
+        assert_eq!(
+            reason_kind("no object found: cloud tracker lost the object at frame 12"),
+            "no object found"
+        );
+    }
 }

@@ -15,7 +15,7 @@
 //! each fold's classes are matched to labels on the trials of the other
 //! objects, never the left-out object's own.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Mutex;
 
 use afford_experiments::online::{
@@ -451,9 +451,4 @@ pub fn score_table(r: &ExperimentResult) -> String {
         ));
     }
     t
-}
-
-/// Where `reproduce` keeps a campaign it had to run.
-pub fn campaign_dir(out: &Path) -> PathBuf {
-    out.join("campaign")
 }

@@ -140,7 +140,7 @@ fn resumed_sharded_and_single_threaded_campaigns_equal_an_uninterrupted_one() {
     );
     assert_ne!(read(&garbage.join(LOG_FILE)), reference);
 
-    // a second run into a folder with a log is refused; --resume of a finished one adds nothing
+    // a second run into a folder with a log is refused
     let e = run(&full, &scene_path("katana"), Some(&spec), &opts(1), &mut |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("--resume"), "{e}");
 }
