@@ -44,15 +44,16 @@ fn shortened_table_7_2_writes_csv_json_and_figure() {
     let again = run(&["--out", "b", "--threads", "1"]);
     assert!(again.status.success(), "{}", text(&again.stderr));
     assert_eq!(csv, std::fs::read_to_string(dir.join("b/results.csv")).unwrap());
-    assert_eq!(json["protocol"]["glvq_gradient"], "as-printed");
+    assert_eq!(json["protocol"]["glvq_gradient"], "relevance-weighted");
+    assert_eq!(json["protocol"]["glvq_sigmoid"], "authors-code");
 
-    // the weighted GLVQ step changes only the GLVQ learners with an adapting metric
-    let weighted = run(&["--out", "w", "--glvq-gradient", "relevance-weighted"]);
+    // the printed GLVQ step changes only the GLVQ learners with an adapting metric
+    let weighted = run(&["--out", "w", "--glvq-gradient", "as-printed"]);
     assert!(weighted.status.success(), "{}", text(&weighted.stderr));
     let w_csv = std::fs::read_to_string(dir.join("w/results.csv")).unwrap();
     let w_json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("w/results.json")).unwrap()).unwrap();
-    assert_eq!(w_json["protocol"]["glvq_gradient"], "relevance-weighted");
+    assert_eq!(w_json["protocol"]["glvq_gradient"], "as-printed");
     let mut differ = 0;
     for (a, b) in csv.lines().zip(w_csv.lines()).skip(1) {
         let learner = a.split(',').nth(2).unwrap();
@@ -85,7 +86,7 @@ fn shortened_table_7_3_runs_the_svm() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let out = text(&o.stdout);
     assert!(out.contains("SVM") && out.contains("(96±6)"), "{out}");
-    let protocol = "means-300 (1 trial(s) × 10-fold, 10 prototypes, 2 epoch(s), α = 0.1, as-printed GLVQ step)";
+    let protocol = "means-300 (1 trial(s) × 10-fold, 10 prototypes, 2 epoch(s), α = 0.1, relevance-weighted GLVQ step, authors-code sigmoid)";
     assert!(out.contains(protocol), "the printed table names its protocol: {out}");
     for f in ["table.txt", "table.md"] {
         let t = std::fs::read_to_string(dir.join("out/table-7.3").join(f)).unwrap();

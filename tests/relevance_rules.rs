@@ -197,6 +197,9 @@ fn the_glvq_gradient_choice_matters_only_under_an_adapting_metric() {
     let train = |gradient: GlvqGradient, fc2: bool| {
         let mut p = LearnerParams::thesis(LearnerKind::SsGlvq, 13, 13, (epochs * data.len()) as u64);
         p.glvq_gradient = gradient;
+        // A constant steepness keeps the GLVQ steps large enough over four
+        // epochs for the two readings to part.
+        p.glvq_sigmoid = afford_learner::lvq::GlvqSigmoid::Constant;
         p.input.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.inputs).unwrap());
         p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.outputs).unwrap());
         let m = p.input.rows * p.input.cols;

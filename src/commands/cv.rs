@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use afford_experiments::protocol::LearnerKind;
 use afford_experiments::reproduce::{self, Options};
 use afford_experiments::Dataset;
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 
 use super::emit;
-use super::reproduce::{command_line, parse_glvq_gradient, progress_bar, set_threads};
+use super::reproduce::{command_line, parse_glvq_gradient, parse_glvq_sigmoid, progress_bar, set_threads};
 use super::CliError;
 
 /// Arguments of `afford cv`.
@@ -52,10 +52,18 @@ pub struct CvArgs {
     /// Output folder for CSV and JSON.
     #[arg(long, default_value = "out/cv")]
     pub out: PathBuf,
-    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed` or
-    /// `relevance-weighted` (see `afford reproduce --help`).
-    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
+    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ:
+    /// `relevance-weighted` or `as-printed` (see `afford reproduce --help`).
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ sigmoid (Eq. 4.43): `phase-time` (f_t with t the samples
+    /// seen in the training phase, as the thesis and its author's code
+    /// read it), `constant` (a steepness of 1), `steep-10-unsquared` (the
+    /// author's supervised GRLVQ and FC2GLVQ code) or `authors-code`
+    /// (steep-10-unsquared for the supervised relevance GLVQs, phase-time
+    /// for the others). docs/learner.md.
+    #[arg(long, default_value = "authors-code", value_parser = parse_glvq_sigmoid)]
+    pub glvq_sigmoid: GlvqSigmoid,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -97,6 +105,7 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
         regimes: a.regimes,
         learners: LearnerKind::parse_list(&a.learners)?,
         glvq_gradient: a.glvq_gradient,
+        glvq_sigmoid: a.glvq_sigmoid,
         command: command_line(),
     };
     let pb = progress_bar(a.quiet);
@@ -104,7 +113,7 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
     pb.finish_and_clear();
     emit(&format!(
         "{}: {} samples × {} features, {} classes; {}-fold cross-validation, {} prototypes, \
-         mean ± s.d. accuracy in percent\n{}wrote {}\n",
+         mean ± s.d. accuracy in percent\n{}{}wrote {}\n",
         data.name,
         data.len(),
         data.dim(),
@@ -112,6 +121,7 @@ pub fn run(a: CvArgs) -> Result<(), CliError> {
         a.folds,
         a.prototypes,
         reproduce::render_7_2(&report),
+        report.warnings(),
         opts.out.join("{results.csv,results.json,table.txt,table.md}").display()
     ))?;
     Ok(())

@@ -11,9 +11,11 @@ use afford_experiments::online::{
 use afford_experiments::ExperimentError;
 
 use super::emit;
-use super::reproduce::{command_line, parse_glvq_gradient, progress_bar, set_threads, ReproduceArgs, Which};
+use super::reproduce::{
+    command_line, parse_glvq_gradient, parse_glvq_sigmoid, progress_bar, set_threads, ReproduceArgs, Which,
+};
 use super::CliError;
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 
 /// Arguments of `afford evaluate`.
 #[derive(Debug, clap::Args)]
@@ -61,9 +63,14 @@ pub struct EvaluateArgs {
     pub fixed_output_metric: bool,
     /// The prototype step of the GLVQ learners under an adapting metric
     /// (GRLVQ, FC1GLVQ, FC2GLVQ, and SSGLVQ with GRLVQ or FC2):
-    /// `as-printed` or `relevance-weighted` (see `afford reproduce --help`).
-    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
+    /// `relevance-weighted` or `as-printed` (see `afford reproduce --help`).
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ sigmoid (Eq. 4.43) of the supervised GLVQs and SSGLVQ:
+    /// `phase-time`, `constant`, `steep-10-unsquared` or `authors-code` (see `afford
+    /// reproduce --help`).
+    #[arg(long, default_value = "authors-code", value_parser = parse_glvq_sigmoid)]
+    pub glvq_sigmoid: GlvqSigmoid,
     /// Whether the meta-clustering counts a validity index's vote for the top
     /// of its k range (`count`, Eq. 4.32 as printed) or drops it (`ignore`,
     /// the default; docs/kstar.md).
@@ -136,6 +143,7 @@ pub fn evaluate(a: EvaluateArgs) -> Result<(), CliError> {
             (planned / 10).max(1)
         }),
         glvq_gradient: a.glvq_gradient,
+        glvq_sigmoid: a.glvq_sigmoid,
         leave_one_group_out: false,
         edge_votes: a.edge_votes,
         seed: a.seed,
@@ -243,6 +251,7 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     let mut text = String::new();
     for mut p in presets {
         p.protocol.glvq_gradient = a.glvq_gradient;
+        p.protocol.glvq_sigmoid = a.glvq_sigmoid;
         p.protocol.edge_votes = a.edge_votes;
         if let Some(t) = a.trials {
             p.protocol.trials = t;
@@ -281,9 +290,10 @@ pub fn reproduce_synthetic(a: ReproduceArgs) -> Result<(), CliError> {
     write(
         "summary.md",
         &format!(
-            "Command: `{}`\n\nGLVQ prototype step under an adapting metric: {}\n\n# Findings\n\n{md}\n# End of training\n\n{text}",
+            "Command: `{}`\n\nGLVQ prototype step under an adapting metric: {}; GLVQ sigmoid: {}\n\n# Findings\n\n{md}\n# End of training\n\n{text}",
             command_line(),
-            a.glvq_gradient.name()
+            a.glvq_gradient.name(),
+            a.glvq_sigmoid.name()
         ),
     )?;
     emit(&format!(

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use afford_experiments::protocol::LearnerKind;
 use afford_experiments::reproduce::{self, Options};
 use afford_experiments::svm::SvmGrid;
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::{emit, CliError};
@@ -75,13 +75,21 @@ pub struct ReproduceArgs {
     /// synthetic, learners of the grid by short name or notation.
     #[arg(long)]
     pub learners: Option<String>,
-    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed`
-    /// (Eqs. 4.44–4.45 as the thesis prints them) or `relevance-weighted`
-    /// (Λ(x − w), as in Hammer & Villmann's GRLVQ, the thesis's [69]).
-    /// Plain GLVQ is the same under both. For synthetic, also SSGLVQ with
-    /// GRLVQ or FC2.
-    #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
+    /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ:
+    /// `relevance-weighted` (Λ(x − w), as in Hammer & Villmann's GRLVQ, the
+    /// thesis's [69], and the author's code) or `as-printed` (Eqs.
+    /// 4.44–4.45 as the thesis prints them). Plain GLVQ is the same under
+    /// both. For synthetic, also SSGLVQ with GRLVQ or FC2.
+    #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ sigmoid (Eq. 4.43): `phase-time` (f_t with t the samples
+    /// seen in the training phase, as the thesis and its author's code
+    /// read it), `constant` (a steepness of 1), `steep-10-unsquared` (the
+    /// author's supervised GRLVQ and FC2GLVQ code) or `authors-code`
+    /// (steep-10-unsquared for the supervised relevance GLVQs, phase-time
+    /// for the others). docs/learner.md.
+    #[arg(long, default_value = "authors-code", value_parser = parse_glvq_sigmoid)]
+    pub glvq_sigmoid: GlvqSigmoid,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -108,6 +116,11 @@ pub fn parse_edge_votes(s: &str) -> Result<afford_learner::meta::EdgeVotes, Stri
         "ignore" => Ok(afford_learner::meta::EdgeVotes::Ignore),
         other => Err(format!("`{other}`: expected count or ignore")),
     }
+}
+
+/// `--glvq-sigmoid`'s parser.
+pub fn parse_glvq_sigmoid(s: &str) -> Result<GlvqSigmoid, String> {
+    GlvqSigmoid::parse(s).map_err(|e| e.to_string())
 }
 
 /// `--glvq-gradient`'s parser.
@@ -190,6 +203,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         regimes: a.regimes,
         learners,
         glvq_gradient: a.glvq_gradient,
+        glvq_sigmoid: a.glvq_sigmoid,
         command: command_line(),
     };
     let pb = progress_bar(a.quiet);
@@ -199,8 +213,9 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         pb.finish_and_clear();
         format!(
             "Table 7.2 — this project's mean ± s.d. (thesis's in parentheses), percent; \
-             - below, + above the thesis's band\n{}",
-            reproduce::render_7_2(&report)
+             - below, + above the thesis's band\n{}{}",
+            reproduce::render_7_2(&report),
+            report.warnings()
         )
     } else {
         if !opts.regimes.is_empty() || !opts.learners.is_empty() {
@@ -212,8 +227,9 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         let report = reproduce::table_7_3(&opts, &SvmGrid::default(), &pb)?;
         pb.finish_and_clear();
         format!(
-            "Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent\n{}",
-            reproduce::render_7_3(&report)
+            "Table 7.3 — this project's mean ± s.d. (thesis's in parentheses), percent\n{}{}",
+            reproduce::render_7_3(&report),
+            report.warnings()
         )
     };
     emit(&text)?;

@@ -18,6 +18,7 @@ fn bench(c: &mut Criterion) {
         rates: Rates::three_class(0.5),
         output_relevance_every: Some(89),
         glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
+        glvq_sigmoid: afford_learner::lvq::GlvqSigmoid::Constant,
         leave_one_group_out: false,
         edge_votes: afford_learner::meta::EdgeVotes::Ignore,
         seed: 1,

@@ -28,7 +28,9 @@
 
 use afford_learner::codebook::Codebook;
 use afford_learner::lattice::{Lattice, LatticeShape};
-use afford_learner::lvq::{balanced_labels, class_mean_prototypes, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
+use afford_learner::lvq::{
+    balanced_labels, class_mean_prototypes, GlvqGradient, GlvqSigmoid, LvqParams, LvqRule, SupervisedLvq,
+};
 use afford_learner::relevance::RelevanceRule;
 use afford_learner::schedule::Schedule;
 use afford_relevance::fc1::Fc1;
@@ -57,6 +59,10 @@ pub trait OnlineClassifier: Send {
     /// The current feature-relevance weights (uniform for learners without
     /// relevance determination).
     fn relevances(&self) -> Vec<f64>;
+    /// How many prototypes lie outside the range of `train` by more than
+    /// half of it in some feature ([`afford_learner::codebook::Codebook::outside_of`]):
+    /// the sign of prototypes pushed out of the data.
+    fn prototypes_outside(&self, train: &[Vec<f64>]) -> usize;
 }
 
 impl<R: RelevanceRule> OnlineClassifier for SupervisedLvq<R> {
@@ -73,6 +79,10 @@ impl<R: RelevanceRule> OnlineClassifier for SupervisedLvq<R> {
     fn relevances(&self) -> Vec<f64> {
         afford_relevance::fisher::normalise(self.codebook().relevances())
     }
+
+    fn prototypes_outside(&self, train: &[Vec<f64>]) -> usize {
+        self.codebook().outside_of(train, 0.5).len()
+    }
 }
 
 impl OnlineClassifier for Srng {
@@ -86,6 +96,13 @@ impl OnlineClassifier for Srng {
 
     fn relevances(&self) -> Vec<f64> {
         Srng::relevances(self).to_vec()
+    }
+
+    fn prototypes_outside(&self, train: &[Vec<f64>]) -> usize {
+        let m = self.labels().len();
+        Lattice::new(1, m, LatticeShape::Rectangular)
+            .and_then(|l| Codebook::from_prototypes(l, self.dim(), self.prototypes().to_vec()))
+            .map_or(0, |cb| cb.outside_of(train, 0.5).len())
     }
 }
 
@@ -190,8 +207,9 @@ impl LearnerKind {
     /// weights). `steps` is the planned number of training samples (SRNG
     /// anneals its neighbourhood range over them: `α⁺ = alpha`,
     /// `α⁻ = alpha/2`, `γ` from half the prototypes per class to 0.01,
-    /// [`SrngParams::annealed`]). `gradient` is the GLVQ learners'
-    /// prototype step ([`GlvqGradient`]; the same for plain GLVQ).
+    /// [`SrngParams::annealed`]). `glvq` is the GLVQ learners' prototype
+    /// step ([`GlvqGradient`]; the same for plain GLVQ) and sigmoid
+    /// ([`GlvqSigmoid`]).
     pub fn build(
         &self,
         codebook: Codebook,
@@ -199,7 +217,7 @@ impl LearnerKind {
         alpha: f64,
         beta: f64,
         steps: u64,
-        gradient: GlvqGradient,
+        (gradient, sigmoid): (GlvqGradient, GlvqSigmoid),
     ) -> Result<Box<dyn OnlineClassifier>> {
         let lvq1 = LvqParams {
             rule: LvqRule::Lvq1,
@@ -209,6 +227,7 @@ impl LearnerKind {
             rule: LvqRule::Glvq {
                 steepness: 1.0,
                 gradient,
+                sigmoid,
             },
             alpha: Schedule::Constant(alpha),
         };
@@ -356,9 +375,12 @@ pub struct Protocol {
     /// Master seed; every trial and fold derives its own.
     pub seed: u64,
     /// The prototype step of the GLVQ learners with an adaptive metric
-    /// (GRLVQ, FC1GLVQ, FC2GLVQ); Eqs. 4.44–4.45 as printed by default.
+    /// (GRLVQ, FC1GLVQ, FC2GLVQ); relevance-weighted by default.
     #[serde(default)]
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ learners' sigmoid; the time-dependent `f_t` by default.
+    #[serde(default)]
+    pub glvq_sigmoid: GlvqSigmoid,
 }
 
 impl Default for Protocol {
@@ -367,7 +389,8 @@ impl Default for Protocol {
             folds: 10,
             prototypes: 10,
             seed: 1,
-            glvq_gradient: GlvqGradient::AsPrinted,
+            glvq_gradient: GlvqGradient::default(),
+            glvq_sigmoid: GlvqSigmoid::default(),
         }
     }
 }
@@ -389,6 +412,51 @@ pub struct CellResult {
     pub sd: f64,
     /// Final relevance weights averaged over all folds and trials.
     pub mean_relevances: Vec<f64>,
+    /// Folds in which the learner predicted one class for every test
+    /// sample although the test fold holds several (a collapsed learner;
+    /// [`collapse_warning`]).
+    #[serde(default)]
+    pub one_class_folds: usize,
+    /// Prototypes outside the training data (by more than half its range
+    /// in some feature) at the end of training, averaged over the folds.
+    #[serde(default)]
+    pub mean_prototypes_outside: f64,
+}
+
+/// A warning for a cell whose learner collapsed: in at least half of its
+/// folds it predicted one class for every test sample. Names the learner,
+/// dataset and regime, the number of such folds, the accuracy against the
+/// majority rate, and how many prototypes ended outside the data. `None`
+/// when the cell is healthy.
+///
+/// ```
+/// use afford_experiments::protocol::{collapse_warning, CellResult};
+/// let mut cell = CellResult {
+///     learner: "LVQ1".into(), dataset: "six".into(), regime: "random-300".into(),
+///     accuracies: vec![0.05; 10], mean: 0.05, sd: 0.0, mean_relevances: vec![],
+///     one_class_folds: 10, mean_prototypes_outside: 9.0,
+/// };
+/// assert!(collapse_warning(&cell).unwrap().contains("10 of 10 folds"));
+/// cell.one_class_folds = 2;
+/// assert!(collapse_warning(&cell).is_none());
+/// ```
+pub fn collapse_warning(cell: &CellResult) -> Option<String> {
+    let folds = cell.accuracies.len();
+    if folds == 0 || 2 * cell.one_class_folds < folds {
+        return None;
+    }
+    Some(format!(
+        "warning: {} on {}, {}: in {} of {folds} folds it predicted one class for every test sample \
+         (mean accuracy {:.1}%); {:.1} of its prototypes ended outside the training data on average. \
+         LVQ1's repulsions with a constant rate can push prototypes out of the data over long runs \
+         (docs/results/table-7.2.md, \"Collapsed learners\"); the thesis's rates are kept, so this is reported, not hidden",
+        cell.learner,
+        cell.dataset,
+        cell.regime,
+        cell.one_class_folds,
+        100.0 * cell.mean,
+        cell.mean_prototypes_outside
+    ))
 }
 
 /// Mean and sample standard deviation (0 for fewer than two values).
@@ -460,8 +528,17 @@ fn initial_codebook(
     }
 }
 
+/// One learner's result on one (trial, fold).
+struct FoldOutcome {
+    accuracy: f64,
+    relevances: Vec<f64>,
+    one_class: bool,
+    outside: usize,
+}
+
 /// Trains and tests every learner on one (trial, fold); returns, per
-/// learner, the test accuracy and the final relevances.
+/// learner, the test accuracy, the final relevances and the collapse
+/// diagnostics.
 fn run_fold(
     data: &Dataset,
     learners: &[LearnerKind],
@@ -470,7 +547,7 @@ fn run_fold(
     trial: usize,
     test: &[usize],
     fold_index: usize,
-) -> Result<Vec<(f64, Vec<f64>)>> {
+) -> Result<Vec<FoldOutcome>> {
     let train = complement(data.len(), test);
     let fold = ScaledFold::new(data, &train, test)?;
     let base = derive_seed(protocol.seed, &[trial as u64, fold_index as u64]);
@@ -485,7 +562,7 @@ fn run_fold(
             regime.alpha,
             regime.beta,
             steps,
-            protocol.glvq_gradient,
+            (protocol.glvq_gradient, protocol.glvq_sigmoid),
         )?;
         let mut order_rng = ChaCha8Rng::seed_from_u64(derive_seed(base, &[2]));
         let mut order: Vec<usize> = (0..fold.train_x.len()).collect();
@@ -496,12 +573,21 @@ fn run_fold(
             }
         }
         let mut correct = 0usize;
+        let mut predicted = std::collections::BTreeSet::new();
         for (x, &y) in fold.test_x.iter().zip(&fold.test_y) {
-            if learner.predict(x)? == y {
+            let p = learner.predict(x)?;
+            predicted.insert(p);
+            if p == y {
                 correct += 1;
             }
         }
-        out.push((correct as f64 / fold.test_x.len() as f64, learner.relevances()));
+        let classes_in_test = fold.test_y.iter().collect::<std::collections::BTreeSet<_>>().len();
+        out.push(FoldOutcome {
+            accuracy: correct as f64 / fold.test_x.len() as f64,
+            relevances: learner.relevances(),
+            one_class: predicted.len() == 1 && classes_in_test > 1,
+            outside: learner.prototypes_outside(&fold.train_x),
+        });
     }
     Ok(out)
 }
@@ -526,7 +612,7 @@ pub fn evaluate(
     let jobs: Vec<(usize, usize)> = (0..regime.trials)
         .flat_map(|t| (0..protocol.folds).map(move |f| (t, f)))
         .collect();
-    let results: Vec<Vec<(f64, Vec<f64>)>> = jobs
+    let results: Vec<Vec<FoldOutcome>> = jobs
         .par_iter()
         .map(|&(t, f)| {
             let r = run_fold(data, learners, regime, protocol, t, &folds[t][f], f);
@@ -538,12 +624,12 @@ pub fn evaluate(
         .iter()
         .enumerate()
         .map(|(j, kind)| {
-            let accuracies: Vec<f64> = results.iter().map(|r| r[j].0).collect();
+            let accuracies: Vec<f64> = results.iter().map(|r| r[j].accuracy).collect();
             let (mean, sd) = mean_sd(&accuracies);
             let dim = data.dim();
             let mut lambda = vec![0.0; dim];
             for r in &results {
-                for (a, b) in lambda.iter_mut().zip(&r[j].1) {
+                for (a, b) in lambda.iter_mut().zip(&r[j].relevances) {
                     *a += b / results.len() as f64;
                 }
             }
@@ -555,6 +641,9 @@ pub fn evaluate(
                 mean,
                 sd,
                 mean_relevances: lambda,
+                one_class_folds: results.iter().filter(|r| r[j].one_class).count(),
+                mean_prototypes_outside: results.iter().map(|r| r[j].outside as f64).sum::<f64>()
+                    / results.len() as f64,
             }
         })
         .collect())
@@ -588,6 +677,61 @@ mod tests {
             assert!(c.mean > 0.85, "{}: {}", c.learner, c.mean);
             assert!((c.mean_relevances.iter().sum::<f64>() - 1.0).abs() < 1e-9);
         }
+    }
+
+    /// Six classes drawn around one centre, none a majority anywhere: every
+    /// LVQ1 prototype wins more samples of other classes than of its own,
+    /// so its expected step points away from the data, and the farther it
+    /// goes the larger its steps (`α(x − w)`): all prototypes escape and the
+    /// learner predicts one class for everything. The cell says so; iris,
+    /// whose classes each hold a region, does not warn.
+    #[test]
+    fn collapsed_lvq1_is_reported_and_a_healthy_one_is_not() {
+        use rand::Rng;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let sizes = [70, 76, 17, 13, 10, 29];
+        let (mut features, mut labels) = (Vec::new(), Vec::new());
+        for (c, &n) in sizes.iter().enumerate() {
+            for _ in 0..n {
+                features.push((0..9).map(|_| 0.5 + rng.random_range(-0.2..0.2)).collect());
+                labels.push(c);
+            }
+        }
+        let data = Dataset {
+            name: "overlap".into(),
+            features,
+            labels,
+            class_names: (0..6).map(|c| format!("c{c}")).collect(),
+            feature_names: (0..9).map(|l| format!("f{l}")).collect(),
+        };
+        let regime = Regime {
+            trials: 1,
+            epochs: 30,
+            ..Regime::by_id("random-300").unwrap()
+        };
+        let cells = evaluate(
+            &data,
+            &[LearnerKind::Lvq1],
+            &regime,
+            &Protocol::default(),
+            &ProgressBar::hidden(),
+        )
+        .unwrap();
+        let cell = &cells[0];
+        assert!(2 * cell.one_class_folds >= cell.accuracies.len(), "{cell:?}");
+        assert!(cell.mean_prototypes_outside > 5.0, "{cell:?}");
+        let w = collapse_warning(cell).expect("a warning");
+        assert!(w.contains("LVQ1 on overlap, random-300") && w.contains("folds"), "{w}");
+        let iris = evaluate(
+            &Dataset::iris(),
+            &[LearnerKind::Lvq1],
+            &regime,
+            &Protocol::default(),
+            &ProgressBar::hidden(),
+        )
+        .unwrap();
+        assert_eq!(iris[0].one_class_folds, 0);
+        assert!(collapse_warning(&iris[0]).is_none());
     }
 
     #[test]

@@ -16,7 +16,7 @@ use crate::error::{ExperimentError, Result};
 use crate::protocol::{evaluate, CellResult, LearnerKind, Protocol, Regime};
 use crate::reference::{row_of, ROWS, TABLE_7_2, TABLE_7_3};
 use crate::svm::{evaluate_svm, SvmGrid};
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 
 /// Where a cell's mean lies relative to the thesis's band `mean ± s.d.`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,11 +72,15 @@ pub struct Cell {
     pub accuracies: Vec<f64>,
     /// Final relevances averaged over folds and trials.
     pub mean_relevances: Vec<f64>,
+    /// [`crate::protocol::collapse_warning`] for this cell, if any.
+    #[serde(default)]
+    pub warning: Option<String>,
 }
 
 impl Cell {
     fn new(r: CellResult, thesis: Option<(u8, u8)>, trials: usize, epochs: usize) -> Cell {
         Cell {
+            warning: crate::protocol::collapse_warning(&r),
             band: thesis.map(|t| Band::of(r.mean, t)),
             thesis_mean: thesis.map(|t| t.0),
             thesis_sd: thesis.map(|t| t.1),
@@ -90,6 +94,17 @@ impl Cell {
             accuracies: r.accuracies,
             mean_relevances: r.mean_relevances,
         }
+    }
+}
+
+impl Report {
+    /// The cells' collapse warnings, one per line (empty when there are none).
+    pub fn warnings(&self) -> String {
+        self.cells
+            .iter()
+            .filter_map(|c| c.warning.as_deref())
+            .map(|w| format!("{w}\n"))
+            .collect()
     }
 }
 
@@ -112,6 +127,8 @@ pub struct Options {
     pub learners: Vec<LearnerKind>,
     /// The GLVQ learners' prototype step.
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ learners' sigmoid.
+    pub glvq_sigmoid: GlvqSigmoid,
     /// The command line, recorded in the outputs.
     pub command: String,
 }
@@ -254,10 +271,11 @@ pub fn render_7_2(report: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "{} — ours: {}, {} GLVQ step{thesis}",
+            "{} — ours: {}, {} GLVQ step, {} sigmoid{thesis}",
             r.title,
             run_counts(report, r),
-            report.protocol.glvq_gradient.name()
+            report.protocol.glvq_gradient.name(),
+            report.protocol.glvq_sigmoid.name()
         );
         let mut dsets: Vec<String> = Vec::new();
         for c in &cells {
@@ -330,13 +348,14 @@ pub fn markdown_7_2(report: &Report) -> String {
         }
         let _ = writeln!(
             s,
-            "\n### {} (`{}`: {}, α = {}, β = {}, {} GLVQ step)\n",
+            "\n### {} (`{}`: {}, α = {}, β = {}, {} GLVQ step, {} sigmoid)\n",
             r.title,
             r.id,
             run_counts(report, r),
             r.alpha,
             r.beta,
-            report.protocol.glvq_gradient.name()
+            report.protocol.glvq_gradient.name(),
+            report.protocol.glvq_sigmoid.name()
         );
         let _ = writeln!(s, "| dataset | {} |", learners.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(learners.len()));
@@ -401,6 +420,7 @@ pub fn table_7_2(opts: &Options, progress: &ProgressBar) -> Result<Report> {
     let protocol = Protocol {
         seed: opts.seed,
         glvq_gradient: opts.glvq_gradient,
+        glvq_sigmoid: opts.glvq_sigmoid,
         ..Protocol::default()
     };
     for d in &data {
@@ -471,11 +491,12 @@ fn figure_7_1(report: &Report, data: &Dataset, dir: &Path) -> Result<()> {
 fn protocol_line_7_3(report: &Report) -> String {
     let lvq = report.regimes.first().map_or(String::new(), |r| {
         format!(
-            "FC1GLVQ, FC2GLVQ: {} ({}, α = {}, {} GLVQ step); ",
+            "FC1GLVQ, FC2GLVQ: {} ({}, α = {}, {} GLVQ step, {} sigmoid); ",
             r.id,
             run_counts(report, r),
             r.alpha,
-            report.protocol.glvq_gradient.name()
+            report.protocol.glvq_gradient.name(),
+            report.protocol.glvq_sigmoid.name()
         )
     });
     format!("{lvq}SVM: RBF kernel, C and γ by an inner cross-validated grid search on each training fold")
@@ -567,6 +588,7 @@ pub fn table_7_3(opts: &Options, grid: &SvmGrid, progress: &ProgressBar) -> Resu
     let protocol = Protocol {
         seed: opts.seed,
         glvq_gradient: opts.glvq_gradient,
+        glvq_sigmoid: opts.glvq_sigmoid,
         ..Protocol::default()
     };
     for d in &data {
@@ -632,6 +654,7 @@ pub fn cross_validate(
     let protocol = Protocol {
         seed: opts.seed,
         glvq_gradient: opts.glvq_gradient,
+        glvq_sigmoid: opts.glvq_sigmoid,
         folds,
         prototypes,
     };
@@ -687,7 +710,8 @@ mod tests {
             datasets: vec!["soybean".into()],
             regimes: vec!["random-1".into(), "means-1".into()],
             learners: vec![],
-            glvq_gradient: GlvqGradient::AsPrinted,
+            glvq_gradient: GlvqGradient::default(),
+            glvq_sigmoid: GlvqSigmoid::default(),
             command: "test".into(),
         };
         let rep = table_7_2(&opts, &ProgressBar::hidden()).unwrap();

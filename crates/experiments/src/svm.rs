@@ -208,6 +208,8 @@ pub fn evaluate_svm(
         mean,
         sd,
         mean_relevances: Vec::new(),
+        one_class_folds: 0,
+        mean_prototypes_outside: 0.0,
     })
 }
 

@@ -125,6 +125,7 @@ fn supervised_glvq(c: &mut Criterion) {
         rule: LvqRule::Glvq {
             steepness: 1.0,
             gradient,
+            sigmoid: afford_learner::lvq::GlvqSigmoid::Constant,
         },
         alpha: Schedule::Constant(0.01),
     };

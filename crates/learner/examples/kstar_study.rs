@@ -96,6 +96,7 @@ fn main() -> Result<()> {
         culling: false,
         cluster_on,
         output_features,
+        ..Default::default()
     };
     use ClusterOn::*;
     use OutputFeatures::*;

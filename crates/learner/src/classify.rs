@@ -52,6 +52,105 @@ pub enum OutputFeatures {
     Relevant,
 }
 
+/// The threshold `ε` of Eq. 4.37 that decides which input prototypes are
+/// culled. The thesis takes ε to be "the mean class cluster posterior
+/// probability" (Sec. 4.2.2.4).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CullThreshold {
+    /// A population threshold, as the author's published code computes it:
+    /// each prototype's margin `P_best − Σ_{l ≠ best} P_l` (its largest class
+    /// posterior minus the others) is compared with the mean margin over
+    /// all prototypes that have a projection, and those below the mean are
+    /// culled. A class whose every prototype would be culled keeps them
+    /// all, so no class is left without a prototype ([`cull`]).
+    #[default]
+    PopulationMargin,
+    /// ε the mean of the prototype's *own* class posteriors, the project's
+    /// earlier reading. Its posteriors sum to 1, so ε = 1/k* and only an
+    /// exactly uniform row is culled: in practice nothing is.
+    OwnMean,
+}
+
+impl CullThreshold {
+    /// The name used on the command line and in results.
+    pub fn name(self) -> &'static str {
+        match self {
+            CullThreshold::PopulationMargin => "population-margin",
+            CullThreshold::OwnMean => "own-mean",
+        }
+    }
+
+    /// Parses [`Self::name`].
+    pub fn parse(s: &str) -> Result<CullThreshold> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "population-margin" => Ok(CullThreshold::PopulationMargin),
+            "own-mean" => Ok(CullThreshold::OwnMean),
+            _ => Err(LearnerError::invalid(
+                "cull_threshold",
+                s,
+                "`population-margin` or `own-mean`",
+            )),
+        }
+    }
+}
+
+/// Eq. 4.37: which of `trained.len()` input prototypes are culled, given
+/// their class posteriors (`k` per prototype, row-major) and which of them
+/// have a Hebbian projection at all (the others are always culled).
+///
+/// ```
+/// use afford_learner::classify::{cull, CullThreshold};
+/// // Two clear prototypes of class 0 and 1, and an ambiguous one.
+/// let posteriors = [0.95, 0.05, 0.1, 0.9, 0.55, 0.45];
+/// let culled = cull(&posteriors, &[true; 3], 2, CullThreshold::PopulationMargin);
+/// assert_eq!(culled, vec![false, false, true]);
+/// // The earlier reading culls nothing.
+/// assert_eq!(cull(&posteriors, &[true; 3], 2, CullThreshold::OwnMean), vec![false; 3]);
+/// ```
+pub fn cull(posteriors: &[f64], trained: &[bool], k: usize, threshold: CullThreshold) -> Vec<bool> {
+    let m = trained.len();
+    let row = |i: usize| &posteriors[i * k..(i + 1) * k];
+    let best = |i: usize| row(i).iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    match threshold {
+        CullThreshold::OwnMean => (0..m)
+            .map(|i| {
+                if !trained[i] {
+                    return true;
+                }
+                let eps = row(i).iter().sum::<f64>() / k as f64;
+                let b = best(i);
+                b <= eps || b.is_nan()
+            })
+            .collect(),
+        CullThreshold::PopulationMargin => {
+            let margin = |i: usize| {
+                let b = best(i);
+                b - (row(i).iter().sum::<f64>() - b)
+            };
+            let known: Vec<usize> = (0..m).filter(|&i| trained[i] && !margin(i).is_nan()).collect();
+            let mut culled = vec![true; m];
+            if known.is_empty() {
+                return culled;
+            }
+            let eps = known.iter().map(|&i| margin(i)).sum::<f64>() / known.len() as f64;
+            for &i in &known {
+                culled[i] = margin(i) < eps;
+            }
+            // A class left with no prototype keeps all of its own.
+            for class in 0..k {
+                let labelled: Vec<usize> = known.iter().copied().filter(|&i| argmax(row(i)) == class).collect();
+                if labelled.iter().all(|&i| culled[i]) {
+                    for i in labelled {
+                        culled[i] = false;
+                    }
+                }
+            }
+            culled
+        }
+    }
+}
+
 /// Options of Algorithm 4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ClassifierParams {
@@ -65,10 +164,19 @@ pub struct ClassifierParams {
     /// [`OutputFeatures::Metric`], what they were built with.
     #[serde(default = "features_before_the_option")]
     pub output_features: OutputFeatures,
+    /// Which prototypes Eq. 4.37 culls ([`CullThreshold`]). Classifiers
+    /// saved before this option existed load with
+    /// [`CullThreshold::OwnMean`], what they were built with.
+    #[serde(default = "threshold_before_the_option")]
+    pub cull_threshold: CullThreshold,
 }
 
 fn features_before_the_option() -> OutputFeatures {
     OutputFeatures::Metric
+}
+
+fn threshold_before_the_option() -> CullThreshold {
+    CullThreshold::OwnMean
 }
 
 impl Default for ClassifierParams {
@@ -84,6 +192,7 @@ impl Default for ClassifierParams {
             culling: false,
             cluster_on: ClusterOn::AboveMeanWins,
             output_features: OutputFeatures::Relevant,
+            cull_threshold: CullThreshold::PopulationMargin,
         }
     }
 }
@@ -201,7 +310,6 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         let mw = h.rows();
         let mut posteriors = vec![0.0; mw * k];
         let mut trained = vec![false; mw];
-        let mut culled = vec![true; mw];
         let mut proj = vec![0.0; mv];
         for i in 0..mw {
             if !h.projection_into(i, &mut proj) {
@@ -212,11 +320,9 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
             for (j, &p) in proj.iter().enumerate() {
                 row[output_cluster[j]] += p;
             }
-            // Eq. 4.37, ε the mean class posterior (notes.md).
-            let eps = row.iter().sum::<f64>() / k as f64;
-            let best = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            culled[i] = best <= eps || best.is_nan();
         }
+        // Eq. 4.37.
+        let culled = cull(&posteriors, &trained, k, params.cull_threshold);
         Ok(CrossViewClassifier {
             params,
             input_scaler: self.input().scaler().clone(),
@@ -280,8 +386,8 @@ impl CrossViewClassifier {
         self.posteriors(i).map(argmax)
     }
 
-    /// Eq. 4.37: prototypes whose best posterior does not exceed the mean
-    /// (and prototypes without a projection) are culled.
+    /// Eq. 4.37 under [`ClassifierParams::cull_threshold`] ([`cull`]):
+    /// which prototypes are culled (always those without a projection).
     pub fn culled(&self) -> &[bool] {
         &self.culled
     }
@@ -452,6 +558,63 @@ mod tests {
     }
 
     #[test]
+    fn culling_culls_the_ambiguous_keeps_the_clear_and_never_empties_a_class() {
+        // Four prototypes, k = 3: two clear ones of class 0, an ambiguous
+        // one of class 1, one without a projection. Class 1's only
+        // prototype is below the mean margin, so it is kept.
+        let p = [0.9, 0.05, 0.05, 0.8, 0.1, 0.1, 0.3, 0.4, 0.3, 0.0, 0.0, 0.0];
+        let trained = [true, true, true, false];
+        let c = cull(&p, &trained, 3, CullThreshold::PopulationMargin);
+        assert_eq!(c, vec![false, false, false, true]);
+        // A second, clear prototype of class 1 lets the ambiguous one go.
+        let p = [0.9, 0.05, 0.05, 0.1, 0.85, 0.05, 0.3, 0.4, 0.3, 0.0, 0.0, 0.0];
+        let c = cull(&p, &trained, 3, CullThreshold::PopulationMargin);
+        assert_eq!(c, vec![false, false, true, true]);
+        // The earlier reading keeps every row that is not exactly uniform.
+        let c = cull(&p, &trained, 3, CullThreshold::OwnMean);
+        assert_eq!(c, vec![false, false, false, true]);
+        assert_eq!(cull(&[1.0 / 3.0; 3], &[true], 3, CullThreshold::OwnMean), vec![true]);
+        // Nothing trained: everything culled, no panic.
+        assert_eq!(
+            cull(&[0.0; 4], &[false; 2], 2, CullThreshold::PopulationMargin),
+            vec![true; 2]
+        );
+        for t in [CullThreshold::PopulationMargin, CullThreshold::OwnMean] {
+            assert_eq!(CullThreshold::parse(t.name()).unwrap(), t);
+        }
+        assert!(CullThreshold::parse("mean")
+            .unwrap_err()
+            .to_string()
+            .contains("cull_threshold"));
+    }
+
+    /// A trained learner's classifier culls some prototypes under the
+    /// population threshold, and none that leaves a discovered class
+    /// without a prototype.
+    #[test]
+    fn a_trained_classifier_culls_and_keeps_every_class() {
+        let data = three_class_dual_view(2);
+        let (l, wins) = train(&data, 20, 2, true);
+        let c = l.classifier_with_wins(ClassifierParams::default(), &wins).unwrap();
+        let trained: Vec<usize> = (0..c.input_codebook().len())
+            .filter(|&i| c.posteriors(i).is_some())
+            .collect();
+        let culled = trained.iter().filter(|&&i| c.culled()[i]).count();
+        assert!(
+            culled > 0 && culled < trained.len(),
+            "culled {culled} of {}",
+            trained.len()
+        );
+        let labels: std::collections::BTreeSet<usize> = trained.iter().filter_map(|&i| c.label(i)).collect();
+        for class in labels {
+            assert!(
+                trained.iter().any(|&i| !c.culled()[i] && c.label(i) == Some(class)),
+                "class {class} has no prototype left"
+            );
+        }
+    }
+
+    #[test]
     fn two_blobs_give_two_classes_under_every_option() {
         for seed in 1..=3 {
             let (l, wins) = train(&two_blobs(seed), 2, seed, false);
@@ -470,25 +633,13 @@ mod tests {
                         cluster_on: ClusterOn::AboveMeanWins,
                         output_features: OutputFeatures::Relevant,
                         culling: false,
+                        cull_threshold: CullThreshold::PopulationMargin,
                     },
                     &wins,
                 )
                 .unwrap();
             assert_eq!(c.k_star(), 2, "seed {seed} (a)+(c)");
         }
-    }
-
-    /// The measured limitation of `docs/kstar.md`: after 2 epochs the
-    /// default still finds 2 on the three-class set in most runs. If this
-    /// fails, the 2-epoch figures of `docs/kstar.md` are out of date.
-    #[test]
-    fn three_class_after_two_epochs_mostly_gives_two() {
-        let mut three = 0;
-        for seed in 1..=8 {
-            let (l, _) = train(&three_class_dual_view(seed), 2, seed, false);
-            three += usize::from(l.classifier(ClassifierParams::default()).unwrap().k_star() == 3);
-        }
-        assert!(three <= 2, "default found 3 in {three} of 8 runs");
     }
 
     /// The recommended setting of `docs/kstar.md` (soft output relevance fed

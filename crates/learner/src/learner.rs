@@ -9,11 +9,11 @@ use serde::{Deserialize, Serialize};
 use crate::codebook::Codebook;
 use crate::error::{LearnerError, Result};
 use crate::hebbian::{HebbianMap, HebbianRule};
-use crate::lvq::{sigmoid_derivative, GlvqGradient};
+use crate::lvq::{gradient_before_the_default, sigmoid_before_the_option, GlvqGradient, GlvqSigmoid};
 use crate::meta::MetaClusterParams;
 use crate::relevance::{apply_update, Judge, LvqEvent, NoRelevance, RelevanceContext, RelevanceRule};
 use crate::schedule::Schedule;
-use crate::self_supervised::{ss_glvq_factors, RunningStats, Thresholds};
+use crate::self_supervised::{ss_glvq_factors, RunningStats, SsGlvqFactor, Thresholds};
 use crate::som::som_update_with_kernel;
 use crate::view::{Response, View, ViewParams};
 
@@ -179,14 +179,27 @@ pub struct LearnerParams {
     pub output_radius: Schedule,
     /// The Hebbian co-occurrence update.
     pub hebbian: HebbianRule,
-    /// Steepness `ξ` of the GLVQ sigmoid (the `t` of Eqs. 4.43 and A.1).
+    /// Steepness `ξ` of the GLVQ sigmoid under [`GlvqSigmoid::Constant`].
     pub glvq_steepness: f64,
+    /// The sigmoid of Eqs. 4.53 and A.1 ([`GlvqSigmoid`]; by default
+    /// [`GlvqSigmoid::AuthorsCode`], which for this learner is the
+    /// time-dependent `f_t`, `t` the samples seen since the GLVQ phase
+    /// began). Files saved without it were trained with
+    /// [`GlvqSigmoid::Constant`].
+    #[serde(default = "sigmoid_before_the_option")]
+    pub glvq_sigmoid: GlvqSigmoid,
     /// How the self-supervised GLVQ steps (Eqs. 4.51–4.52) use the input
     /// metric's relevances when a relevance rule adapts them
-    /// ([`GlvqGradient`]; as printed by default, and the same update under
-    /// the Euclidean metric).
-    #[serde(default)]
+    /// ([`GlvqGradient`]; relevance-weighted by default, and the same
+    /// update under the Euclidean metric). Files saved without it were
+    /// trained as printed.
+    #[serde(default = "gradient_before_the_default")]
     pub glvq_gradient: GlvqGradient,
+    /// The distance factors of Eqs. 4.51–4.52 ([`SsGlvqFactor`]; by default
+    /// the gradient of Appendix A's cost in both cases). Files saved
+    /// without it were trained as printed.
+    #[serde(default = "factor_before_the_option")]
+    pub ss_glvq_factor: SsGlvqFactor,
     /// Meta-clustering of the output codebook at classification time.
     pub meta: MetaClusterParams,
     /// Output-view relevance fed back into training (`None`: the thesis's
@@ -195,6 +208,10 @@ pub struct LearnerParams {
     pub output_relevance: Option<OutputRelevanceSchedule>,
     /// Seed of every random draw the learner makes.
     pub seed: u64,
+}
+
+fn factor_before_the_option() -> SsGlvqFactor {
+    SsGlvqFactor::AsPrinted
 }
 
 /// Radius at the start of an unsupervised phase (in lattice units).
@@ -269,7 +286,9 @@ impl LearnerParams {
             },
             hebbian: HebbianRule::default(),
             glvq_steepness: 1.0,
-            glvq_gradient: GlvqGradient::AsPrinted,
+            glvq_sigmoid: GlvqSigmoid::AuthorsCode,
+            glvq_gradient: GlvqGradient::RelevanceWeighted,
+            ss_glvq_factor: SsGlvqFactor::Gradient,
             meta: MetaClusterParams::default(),
             output_relevance: None,
             seed: 0,
@@ -592,7 +611,7 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
                         }
                     }
                 } else if let Some(th) = th {
-                    self.glvq_step(&mut s, th, alpha);
+                    self.glvq_step(&mut s, th, alpha, tp);
                 }
             }
         }
@@ -647,8 +666,9 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
 
     /// Steps 18–22: `φ` for every input prototype, `w^J` and `w^K`
     /// (Eqs. 4.49–4.50 with the thresholds of notes.md), Eqs. 4.51–4.52
-    /// with the signs of Appendix A.
-    fn glvq_step(&mut self, s: &mut Scratch, th: Thresholds, alpha: f64) {
+    /// with the signs of Appendix A; `tp` is the number of samples seen in
+    /// the GLVQ phase before this one (the `t` of Eq. A.1).
+    fn glvq_step(&mut self, s: &mut Scratch, th: Thresholds, alpha: f64, tp: u64) {
         // w^J and w^K are the *nearest* prototypes past each threshold, so
         // visit prototypes by increasing distance (ties by index) and compute
         // φ only until both are found: the same choice as scanning all M.
@@ -681,7 +701,8 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         // φ(w^J) = 1 − d(w^J), φ(w^K) = d(w^K) (notes.md).
         let (phi_j, phi_k) = (1.0 - hj, hk);
         let g = ss_glvq_factors::g(dj, dk, phi_j, phi_k);
-        let dfdg = sigmoid_derivative(g, self.params.glvq_steepness);
+        let sigmoid = self.params.glvq_sigmoid.resolve(false);
+        let dfdg = sigmoid.derivative(g, self.params.glvq_steepness, tp);
         let event = LvqEvent::Pair {
             correct: j,
             incorrect: k,
@@ -693,7 +714,12 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         // moved: the weighted step uses the λ the distances were taken with,
         // as the supervised learner does.
         let new_lambda = self.adapt_relevance(s, event, th);
-        let (fj, fk) = ss_glvq_factors::rates(dj, dk, phi_j, phi_k);
+        let (mut fj, mut fk) = self.params.ss_glvq_factor.rates(dj, dk, phi_j, phi_k);
+        if sigmoid == GlvqSigmoid::Steep10Unsquared {
+            // Its factors divide by (d_j + d_k), not (d_j + d_k)².
+            fj *= dj + dk;
+            fk *= dj + dk;
+        }
         let (to_j, to_k) = (alpha * dfdg * fj, -alpha * dfdg * fk);
         let cb = self.input.codebook_mut();
         // Under the Euclidean metric (no adapting rule, λ = 1) the weighted
@@ -961,24 +987,84 @@ mod tests {
         assert!((0.0..=1.0).contains(&m));
         // the SOM-only learner never computes φ
         assert_eq!(trained(LearnerKind::SsSom, 1, 2).hellinger_stats().count(), 0);
+
+        // One more epoch in the LVQ1 phase, step by step: each step moves
+        // the input BMU alone, by exactly ±α(x − w) (Eq. 4.48), attracting
+        // it when d < m − s and repelling it when d ≥ m + s.
+        let data = three_class_dual_view(3);
+        let mut l = l;
+        let scaler = MinMaxScaler::fit(&data.inputs).unwrap();
+        let (mut attracted, mut repelled, mut still) = (0, 0, 0);
+        for i in 0..data.len() {
+            let before = l.input().codebook().prototypes().to_vec();
+            let th = l.hellinger_stats().thresholds();
+            let (phase, tp) = l.phase_at(l.step());
+            assert_eq!(phase.rule, InputRule::Lvq1);
+            let alpha = phase.alpha.at(tp);
+            let r = l.partial_fit(&data.inputs[i], &data.outputs[i]).unwrap();
+            let after = l.input().codebook().prototypes();
+            let xs = scaler.transform(&data.inputs[i]);
+            let dim = xs.len();
+            for j in 0..after.len() / dim {
+                if j != r.input_bmu {
+                    assert_eq!(&after[j * dim..(j + 1) * dim], &before[j * dim..(j + 1) * dim]);
+                }
+            }
+            let b = r.input_bmu;
+            let moved: Vec<f64> = (0..dim).map(|c| after[b * dim + c] - before[b * dim + c]).collect();
+            let toward: Vec<f64> = (0..dim).map(|c| alpha * (xs[c] - before[b * dim + c])).collect();
+            // The thresholds in force are those after this step's d is pushed.
+            let d = r.hellinger.unwrap();
+            let th_now = l.hellinger_stats().thresholds().or(th).unwrap();
+            let sign = if d < th_now.lower {
+                attracted += 1;
+                1.0
+            } else if d >= th_now.upper {
+                repelled += 1;
+                -1.0
+            } else {
+                still += 1;
+                0.0
+            };
+            for c in 0..dim {
+                assert!((moved[c] - sign * toward[c]).abs() < 1e-12, "sample {i}, component {c}");
+            }
+        }
+        assert!(
+            attracted > 0 && repelled > 0 && still > 0,
+            "{attracted} / {repelled} / {still}"
+        );
     }
 
     #[test]
     fn missing_features_never_reach_the_prototypes() {
         let data = three_class_dual_view(2);
         let mut p = LearnerParams::thesis(LearnerKind::SsGlvq, 13, 13, 198);
-        p.input.scaling = Scaling::Online { width: 2.0 };
-        p.output.scaling = Scaling::Online { width: 2.0 };
+        p.input.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.inputs).unwrap());
+        p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(&data.outputs).unwrap());
         let mut l = SelfSupervisedLearner::new(p).unwrap();
+        let column = |v: &[f64], c: usize| -> Vec<f64> { v.iter().skip(c).step_by(13).copied().collect() };
+        let mut moved_known = 0;
         for e in 0..2 {
             for i in 0..data.len() {
                 let mut x = data.inputs[i].clone();
-                x[(i + e) % 13] = f64::NAN;
+                let (mx, my) = ((i + e) % 13, i % 13);
+                x[mx] = f64::NAN;
                 let mut y = data.outputs[i].clone();
-                y[i % 13] = f64::NAN;
+                y[my] = f64::NAN;
+                let (wi, wo) = (
+                    l.input().codebook().prototypes().to_vec(),
+                    l.output().codebook().prototypes().to_vec(),
+                );
                 l.partial_fit(&x, &y).unwrap();
+                let (ai, ao) = (l.input().codebook().prototypes(), l.output().codebook().prototypes());
+                assert_eq!(column(ai, mx), column(&wi, mx), "input component {mx} at sample {i}");
+                assert_eq!(column(ao, my), column(&wo, my), "output component {my} at sample {i}");
+                let other = (mx + 1) % 13;
+                moved_known += usize::from(column(ai, other) != column(&wi, other));
             }
         }
+        assert!(moved_known > 100, "known components moved in only {moved_known} steps");
         assert!(l.input().codebook().prototypes().iter().all(|v| v.is_finite()));
         assert!(l.output().codebook().prototypes().iter().all(|v| v.is_finite()));
         let c = l.classifier(ClassifierParams::default()).unwrap();

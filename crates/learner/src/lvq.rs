@@ -12,13 +12,158 @@ use crate::meta::kmeans;
 use crate::relevance::{apply_update, Judge, LvqEvent, NoRelevance, RelevanceContext, RelevanceRule};
 use crate::schedule::Schedule;
 
-/// The GLVQ sigmoid `f_t(g) = 1 / (1 + e^{−ξ g})` (Eq. 4.43, with the
-/// thesis's `t` read as a steepness `ξ`) and its derivative
-/// `∂f/∂g = ξ f (1 − f)` (Eq. 4.46 for `ξ = 1`).
+/// The GLVQ sigmoid `f(g) = 1 / (1 + e^{−ξ g})` with a constant steepness
+/// `ξ` and its derivative `∂f/∂g = ξ f (1 − f)` ([`GlvqSigmoid::Constant`];
+/// Eq. 4.46 for `ξ = 1`).
 #[inline]
 pub fn sigmoid_derivative(g: f64, steepness: f64) -> f64 {
     let f = 1.0 / (1.0 + (-steepness * g).exp());
     steepness * f * (1.0 - f)
+}
+
+/// The steepness of the author's supervised GRLVQ and FC2GLVQ rules
+/// ([`GlvqSigmoid::Steep10Unsquared`]).
+pub const AUTHOR_SUPERVISED_STEEPNESS: f64 = 10.0;
+
+/// Which sigmoid `f` and which distance factor the GLVQ steps use. Eq. 4.43
+/// prints `f_t(g) = 1 / (1 + e^{−g t})`, Eq. 4.46 `∂f/∂g = f_t (1 − f_t)`,
+/// and Eqs. 4.44–4.45 the factor `d_k / (d_j + d_k)²`; Sec. 4.3.1.1 says
+/// "the t subscripts denote prototype states at different training steps".
+///
+/// - [`Self::PhaseTime`]: `t` is the number of samples seen in
+///   the current training phase, counted from 0 at its start, and
+///   `f' = f_t (1 − f_t)` as Eq. 4.46 prints it — Sato and Yamada's
+///   time-dependent sigmoid. The thesis's text reads this way, and so does
+///   the author's published code for plain GLVQ and the self-supervised
+///   GLVQs. As `t` grows, `f'` vanishes except near the class border
+///   (`g ≈ 0`), so the prototypes settle.
+/// - [`Self::Constant`]: `t` read as a constant steepness `ξ` (1 in the
+///   thesis's runs), `f' = ξ f (1 − f)`: the project's reading before the
+///   author's code was consulted, and the exact gradient of `f(g)`.
+/// - [`Self::Steep10Unsquared`]: what the author's supervised GRLVQ and
+///   FC2GLVQ rules run: steepness 10, `f' = 10 f (1 − f)`, and the factor
+///   `d_k / (d_j + d_k)` with an unsquared denominator. It is not the
+///   gradient of any cost (the mixed partial derivatives of its factors
+///   differ); the relevance updates keep Eqs. 5.2–5.3 as printed under it.
+/// - [`Self::AuthorsCode`] (the default): each learner as the author's code runs it —
+///   [`Self::Steep10Unsquared`] for the supervised GLVQs whose metric adapts
+///   (GRLVQ, FC1GLVQ, FC2GLVQ), [`Self::PhaseTime`] for plain GLVQ and the
+///   self-supervised GLVQ ([`Self::resolve`]).
+///
+/// Table 7.2 under each is in `docs/results/table-7.2.md`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GlvqSigmoid {
+    /// `f_t(g) = 1/(1 + e^{−g t})`, `t` the samples seen in the phase.
+    PhaseTime,
+    /// `f(g) = 1/(1 + e^{−ξ g})` with the learner's constant steepness `ξ`.
+    Constant,
+    /// `f(g) = 1/(1 + e^{−10 g})`, factor `d_k / (d_j + d_k)`.
+    #[serde(rename = "steep-10-unsquared")]
+    Steep10Unsquared,
+    /// [`Self::Steep10Unsquared`] for supervised relevance GLVQs,
+    /// [`Self::PhaseTime`] otherwise: the default.
+    #[default]
+    AuthorsCode,
+}
+
+impl GlvqSigmoid {
+    /// Every reading, in the order the docs list them.
+    pub const ALL: [GlvqSigmoid; 4] = [
+        GlvqSigmoid::PhaseTime,
+        GlvqSigmoid::Constant,
+        GlvqSigmoid::Steep10Unsquared,
+        GlvqSigmoid::AuthorsCode,
+    ];
+
+    /// The reading a learner runs: [`Self::AuthorsCode`] becomes
+    /// [`Self::Steep10Unsquared`] for a supervised learner whose metric
+    /// adapts and [`Self::PhaseTime`] for any other; the rest are
+    /// themselves.
+    ///
+    /// ```
+    /// use afford_learner::lvq::GlvqSigmoid;
+    /// assert_eq!(GlvqSigmoid::AuthorsCode.resolve(true), GlvqSigmoid::Steep10Unsquared);
+    /// assert_eq!(GlvqSigmoid::AuthorsCode.resolve(false), GlvqSigmoid::PhaseTime);
+    /// assert_eq!(GlvqSigmoid::Constant.resolve(true), GlvqSigmoid::Constant);
+    /// ```
+    pub fn resolve(self, supervised_relevance: bool) -> GlvqSigmoid {
+        match self {
+            GlvqSigmoid::AuthorsCode if supervised_relevance => GlvqSigmoid::Steep10Unsquared,
+            GlvqSigmoid::AuthorsCode => GlvqSigmoid::PhaseTime,
+            g => g,
+        }
+    }
+
+    /// The name used on the command line and in results.
+    pub fn name(self) -> &'static str {
+        match self {
+            GlvqSigmoid::PhaseTime => "phase-time",
+            GlvqSigmoid::Constant => "constant",
+            GlvqSigmoid::Steep10Unsquared => "steep-10-unsquared",
+            GlvqSigmoid::AuthorsCode => "authors-code",
+        }
+    }
+
+    /// Parses [`Self::name`].
+    ///
+    /// ```
+    /// use afford_learner::lvq::GlvqSigmoid;
+    /// assert_eq!(GlvqSigmoid::parse("constant").unwrap(), GlvqSigmoid::Constant);
+    /// assert!(GlvqSigmoid::parse("time").unwrap_err().to_string().contains("glvq_sigmoid"));
+    /// ```
+    pub fn parse(s: &str) -> Result<GlvqSigmoid> {
+        let s_low = s.trim().to_ascii_lowercase();
+        GlvqSigmoid::ALL.into_iter().find(|g| g.name() == s_low).ok_or_else(|| {
+            LearnerError::invalid(
+                "glvq_sigmoid",
+                s,
+                "`phase-time`, `constant`, `steep-10-unsquared` or `authors-code`",
+            )
+        })
+    }
+
+    /// `∂f/∂g` at `g` for a learner of constant steepness `steepness` that
+    /// has seen `t` samples in the current phase (Eqs. 4.43 and 4.46);
+    /// [`Self::AuthorsCode`] is taken as its [`Self::resolve`]`(false)`.
+    ///
+    /// ```
+    /// use afford_learner::lvq::GlvqSigmoid;
+    /// // At the phase's start the time-dependent sigmoid is flat at ½.
+    /// assert_eq!(GlvqSigmoid::PhaseTime.derivative(-0.7, 1.0, 0), 0.25);
+    /// assert!(GlvqSigmoid::PhaseTime.derivative(-0.7, 1.0, 1000) < 1e-100);
+    /// ```
+    #[inline]
+    pub fn derivative(self, g: f64, steepness: f64, t: u64) -> f64 {
+        match self {
+            GlvqSigmoid::PhaseTime | GlvqSigmoid::AuthorsCode => {
+                let f = 1.0 / (1.0 + (-g * t as f64).exp());
+                f * (1.0 - f)
+            }
+            GlvqSigmoid::Constant => sigmoid_derivative(g, steepness),
+            GlvqSigmoid::Steep10Unsquared => sigmoid_derivative(g, AUTHOR_SUPERVISED_STEEPNESS),
+        }
+    }
+
+    /// The denominator of the distance factors: `(d_j + d_k)²`, or
+    /// `d_j + d_k` for [`Self::Steep10Unsquared`].
+    #[inline]
+    pub fn denominator(self, dj: f64, dk: f64) -> f64 {
+        match self {
+            GlvqSigmoid::Steep10Unsquared => dj + dk,
+            _ => (dj + dk) * (dj + dk),
+        }
+    }
+}
+
+/// What files saved before [`GlvqSigmoid`] existed were trained with.
+pub(crate) fn sigmoid_before_the_option() -> GlvqSigmoid {
+    GlvqSigmoid::Constant
+}
+
+/// What files saved before [`GlvqGradient`]'s default changed were trained with.
+pub(crate) fn gradient_before_the_default() -> GlvqGradient {
+    GlvqGradient::AsPrinted
 }
 
 /// Eq. 4.42: `g(x) = (d_j − d_k) / (d_j + d_k)`.
@@ -36,7 +181,7 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
 /// `d_j`, `d_k` from the weighted metric of Eq. 4.3, and says that in GRLVQ
 /// "the prototype updates in Equation (4.44) and Equation (4.45) are thus
 /// accompanied by" the weight update of Eqs. 5.2–5.3 (Sec. 5.1.2):
-/// [`Self::AsPrinted`], the default. The GRLVQ paper it takes Eqs. 5.2–5.3
+/// [`Self::AsPrinted`]. The GRLVQ paper it takes Eqs. 5.2–5.3
 /// from (Hammer & Villmann 2002, its [69]) derives both updates from one
 /// relevance-weighted cost, whose gradient with respect to a prototype is
 /// `Λ (x − w)`, `Λ = diag(λ)`: [`Self::RelevanceWeighted`]. With `Σλ = 1`
@@ -44,6 +189,12 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
 /// printed step, which scales as `1/d`, moves prototypes about `n` times
 /// further than plain GLVQ does; the weighted step at `λ_l = 1/n` is exactly
 /// plain GLVQ's. Table 7.2 under both is in `docs/results/table-7.2.md`.
+///
+/// [`Self::RelevanceWeighted`] is the default: the author's published code
+/// multiplies the prototype step by `λ` in every relevance GLVQ rule
+/// (supervised GRLVQ and FC2GLVQ, and the self-supervised ones), and it is
+/// the gradient of the relevance-weighted cost by the chain rule that
+/// Appendix A applies (`∂d/∂w = −2Λ(x − w)` under Eq. 4.3).
 ///
 /// On data with many features the printed step grows with them (49 times
 /// plain GLVQ's for the 49 KUKA object features at `λ_l = 1/n`), so the
@@ -53,10 +204,10 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
 #[serde(rename_all = "kebab-case")]
 pub enum GlvqGradient {
     /// Eqs. 4.44–4.45 as printed: `w^j += α f' d_k/(d_j + d_k)² (x − w^j)`.
-    #[default]
     AsPrinted,
     /// The gradient of the relevance-weighted GLVQ cost ([69]):
     /// `w^j += α f' d_k/(d_j + d_k)² Λ (x − w^j)`.
+    #[default]
     RelevanceWeighted,
 }
 
@@ -95,22 +246,32 @@ impl GlvqGradient {
 pub enum LvqRule {
     /// Eq. 4.41.
     Lvq1,
-    /// Eqs. 4.42–4.46 with sigmoid steepness `ξ` (1 in the thesis).
+    /// Eqs. 4.42–4.46.
     Glvq {
-        /// `ξ`, the `t` of Eq. 4.43.
+        /// The constant steepness `ξ` of [`GlvqSigmoid::Constant`] (1 in the
+        /// thesis's runs); the other readings do not use it.
         steepness: f64,
-        /// How the prototype steps use the metric's relevances.
-        #[serde(default)]
+        /// How the prototype steps use the metric's relevances. Files saved
+        /// without it were trained as printed.
+        #[serde(default = "gradient_before_the_default")]
         gradient: GlvqGradient,
+        /// The sigmoid and distance factor. Files saved without it were
+        /// trained with [`GlvqSigmoid::Constant`].
+        #[serde(default = "sigmoid_before_the_option")]
+        sigmoid: GlvqSigmoid,
     },
 }
 
 impl LvqRule {
-    /// GLVQ as the thesis runs it: steepness 1, Eqs. 4.44–4.45 as printed.
+    /// GLVQ with the project's defaults: the sigmoid each learner has in
+    /// the author's code (the time-dependent `f_t` of Eq. 4.43 for plain
+    /// GLVQ) and the relevance-weighted step ([`GlvqSigmoid::AuthorsCode`],
+    /// [`GlvqGradient`]).
     pub const fn glvq() -> LvqRule {
         LvqRule::Glvq {
             steepness: 1.0,
-            gradient: GlvqGradient::AsPrinted,
+            gradient: GlvqGradient::RelevanceWeighted,
+            sigmoid: GlvqSigmoid::AuthorsCode,
         }
     }
 }
@@ -283,14 +444,16 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                     correct: self.labels[winner] == y,
                 }
             }
-            LvqRule::Glvq { steepness, .. } => {
+            LvqRule::Glvq { steepness, sigmoid, .. } => {
+                let sigmoid = sigmoid.resolve(self.relevance.adapts());
                 let j = argmin(&dists, |i| self.labels[i] == y);
                 let k = argmin(&dists, |i| self.labels[i] != y);
                 match (j, k) {
                     (Some(j), Some(k)) => {
                         let (dj, dk) = (dists[j], dists[k]);
                         let dfdg = if dj + dk > 0.0 {
-                            sigmoid_derivative(glvq_mu(dj, dk), steepness)
+                            // A supervised learner has one phase: t is its step.
+                            sigmoid.derivative(glvq_mu(dj, dk), steepness, self.step)
                         } else {
                             0.0
                         };
@@ -344,7 +507,11 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                 d_incorrect: dk,
                 dfdg,
             } => {
-                let denom = (dj + dk) * (dj + dk);
+                let sigmoid = match self.params.rule {
+                    LvqRule::Glvq { sigmoid, .. } => sigmoid.resolve(self.relevance.adapts()),
+                    LvqRule::Lvq1 => GlvqSigmoid::Constant,
+                };
+                let denom = sigmoid.denominator(dj, dk);
                 if denom > 0.0 {
                     // Eq. 4.44; Eq. 4.45 with the sign Appendix A derives (w^k repelled).
                     let (to_j, to_k) = (alpha * dfdg * dk / denom, -alpha * dfdg * dj / denom);
@@ -404,10 +571,13 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
     }
 }
 
+/// Index of the smallest entry among those `keep` accepts, the first on
+/// ties; NaN entries are never chosen (the rule of every argmin in the
+/// workspace).
 fn argmin(d: &[f64], keep: impl Fn(usize) -> bool) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
     for (i, &v) in d.iter().enumerate() {
-        if keep(i) && best.is_none_or(|(_, b)| v < b) {
+        if !v.is_nan() && keep(i) && best.is_none_or(|(_, b)| v < b) {
             best = Some((i, v));
         }
     }
@@ -529,7 +699,11 @@ mod tests {
     #[test]
     fn glvq_by_hand() {
         let p = LvqParams {
-            rule: LvqRule::glvq(),
+            rule: LvqRule::Glvq {
+                steepness: 1.0,
+                gradient: GlvqGradient::RelevanceWeighted,
+                sigmoid: GlvqSigmoid::Constant,
+            },
             alpha: Schedule::Constant(1.0),
         };
         let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], p).unwrap();
@@ -569,6 +743,7 @@ mod tests {
             rule: LvqRule::Glvq {
                 steepness: 1.0,
                 gradient,
+                sigmoid: GlvqSigmoid::Constant,
             },
             alpha: Schedule::Constant(0.3),
         };
@@ -614,9 +789,179 @@ mod tests {
             old,
             LvqRule::Glvq {
                 steepness: 1.0,
-                gradient: GlvqGradient::AsPrinted
+                gradient: GlvqGradient::AsPrinted,
+                sigmoid: GlvqSigmoid::Constant,
             }
         );
+        for g in GlvqSigmoid::ALL {
+            assert_eq!(GlvqSigmoid::parse(g.name()).unwrap(), g);
+            assert_eq!(serde_json::to_string(&g).unwrap(), format!("\"{}\"", g.name()));
+        }
+    }
+
+    /// Central difference of `f` at `v` along component `l`.
+    fn numerical_partial(f: &dyn Fn(&[f64]) -> f64, v: &[f64], l: usize) -> f64 {
+        let h = 1e-6;
+        let (mut a, mut b) = (v.to_vec(), v.to_vec());
+        a[l] += h;
+        b[l] -= h;
+        (f(&a) - f(&b)) / (2.0 * h)
+    }
+
+    fn close(a: f64, b: f64, what: &str) {
+        let scale = a.abs().max(b.abs()).max(1e-9);
+        assert!((a - b).abs() <= 1e-6 * scale, "{what}: analytic {a} vs numerical {b}");
+    }
+
+    /// A relevance rule that fixes `λ` and never changes it, so the
+    /// relevance-weighted step runs under a known non-uniform metric.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct FixedMetric;
+
+    impl RelevanceRule for FixedMetric {
+        fn name(&self, base: &str) -> String {
+            format!("Fixed{base}")
+        }
+        fn update(&mut self, _ctx: &RelevanceContext<'_>, _lambda: &mut [f64]) -> bool {
+            false
+        }
+    }
+
+    /// Each GLVQ prototype step is `−α ∇E` of its own cost:
+    /// `E = f(g)/4` under a constant steepness (Eq. 4.42 gives
+    /// `∂g/∂d_j = 2d_k/(d_j + d_k)²` and `∂d/∂w = −2Λ(x − w)`, a factor 4
+    /// that Eqs. 4.44–4.45 absorb in `α`), and `E = f_t(g)/(4t)` under the
+    /// time-dependent sigmoid, whose step uses `f_t(1 − f_t)` (Eq. 4.46)
+    /// where `∂f_t/∂g` is `t f_t(1 − f_t)`. Checked on random cases, with
+    /// the Euclidean metric and with a fixed non-uniform `λ` under the
+    /// relevance-weighted step.
+    #[test]
+    fn glvq_steps_are_minus_alpha_times_the_numerical_gradient_of_their_cost() {
+        use rand::Rng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let dim = 3;
+        for case in 0..60 {
+            let sigmoid = if case % 2 == 0 {
+                GlvqSigmoid::Constant
+            } else {
+                GlvqSigmoid::PhaseTime
+            };
+            let weighted = case % 3 == 0;
+            let steepness = rng.random_range(0.5..3.0);
+            let w: Vec<f64> = (0..2 * dim).map(|_| rng.random_range(0.0..1.0)).collect();
+            let x: Vec<f64> = (0..dim).map(|_| rng.random_range(0.0..1.0)).collect();
+            let lambda: Vec<f64> = if weighted {
+                let raw: Vec<f64> = (0..dim).map(|_| rng.random_range(0.1..1.0)).collect();
+                let s: f64 = raw.iter().sum();
+                raw.iter().map(|r| r / s).collect()
+            } else {
+                vec![1.0; dim]
+            };
+            let alpha = 0.2;
+            let params = LvqParams {
+                rule: LvqRule::Glvq {
+                    steepness,
+                    gradient: GlvqGradient::RelevanceWeighted,
+                    sigmoid,
+                },
+                alpha: Schedule::Constant(alpha),
+            };
+            let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+            let mut cb = Codebook::from_prototypes(lattice, dim, w.clone()).unwrap();
+            // The time-dependent sigmoid is checked at t = 7: seven samples
+            // that both prototypes' classes lack leave them where they are.
+            let t = if sigmoid == GlvqSigmoid::PhaseTime { 7 } else { 0 };
+            let (before, after) = if weighted {
+                cb.set_relevances(&lambda).unwrap();
+                let mut lvq = SupervisedLvq::with_relevance(cb, vec![0, 1], params, FixedMetric).unwrap();
+                lvq.codebook_mut().set_relevances(&lambda).unwrap();
+                for _ in 0..t {
+                    lvq.partial_fit(&x, 2).unwrap();
+                }
+                let before = lvq.codebook().prototypes().to_vec();
+                lvq.partial_fit(&x, 0).unwrap();
+                (before, lvq.codebook().prototypes().to_vec())
+            } else {
+                let mut lvq = SupervisedLvq::new(cb, vec![0, 1], params).unwrap();
+                for _ in 0..t {
+                    lvq.partial_fit(&x, 2).unwrap();
+                }
+                let before = lvq.codebook().prototypes().to_vec();
+                lvq.partial_fit(&x, 0).unwrap();
+                (before, lvq.codebook().prototypes().to_vec())
+            };
+            assert_eq!(before, w, "the class-2 samples moved nothing");
+            let cost = |v: &[f64]| -> f64 {
+                let d = |p: &[f64]| -> f64 {
+                    p.iter()
+                        .zip(&x)
+                        .zip(&lambda)
+                        .map(|((a, b), l)| l * (b - a) * (b - a))
+                        .sum()
+                };
+                let g = glvq_mu(d(&v[..dim]), d(&v[dim..]));
+                match sigmoid {
+                    GlvqSigmoid::Constant => 0.25 / (1.0 + (-steepness * g).exp()),
+                    _ => 0.25 / (1.0 + (-g * t as f64).exp()) / t as f64,
+                }
+            };
+            for l in 0..2 * dim {
+                let analytic = after[l] - before[l];
+                let numerical = -alpha * numerical_partial(&cost, &before, l);
+                close(
+                    analytic,
+                    numerical,
+                    &format!("case {case} ({}, weighted {weighted}) component {l}", sigmoid.name()),
+                );
+            }
+        }
+    }
+
+    /// The printed step under an adapting metric is not the gradient of the
+    /// relevance-weighted cost: it differs from it by `1/λ_l` per component.
+    #[test]
+    fn the_printed_step_under_an_adapting_metric_is_not_a_gradient() {
+        let lattice = Lattice::new(1, 2, LatticeShape::Rectangular).unwrap();
+        let mut cb = Codebook::from_prototypes(lattice, 2, vec![0.1, 0.2, 0.9, 0.7]).unwrap();
+        let lambda = [0.25, 0.75];
+        cb.set_relevances(&lambda).unwrap();
+        let step = |gradient| {
+            let params = LvqParams {
+                rule: LvqRule::Glvq {
+                    steepness: 1.0,
+                    gradient,
+                    sigmoid: GlvqSigmoid::Constant,
+                },
+                alpha: Schedule::Constant(0.1),
+            };
+            let mut lvq = SupervisedLvq::with_relevance(cb.clone(), vec![0, 1], params, FixedMetric).unwrap();
+            lvq.codebook_mut().set_relevances(&lambda).unwrap();
+            lvq.partial_fit(&[0.3, 0.4], 0).unwrap();
+            lvq.codebook().prototype(0)[0] - 0.1
+        };
+        let (printed, weighted) = (step(GlvqGradient::AsPrinted), step(GlvqGradient::RelevanceWeighted));
+        close(printed * lambda[0], weighted, "printed × λ_0 = weighted");
+    }
+
+    /// The author's supervised reading divides by `(d_j + d_k)`: the step
+    /// by hand.
+    #[test]
+    fn steep_10_unsquared_by_hand() {
+        let params = LvqParams {
+            rule: LvqRule::Glvq {
+                steepness: 1.0,
+                gradient: GlvqGradient::RelevanceWeighted,
+                sigmoid: GlvqSigmoid::Steep10Unsquared,
+            },
+            alpha: Schedule::Constant(1.0),
+        };
+        let mut lvq = SupervisedLvq::new(two_protos(0.0, 1.0), vec![0, 1], params).unwrap();
+        lvq.partial_fit(&[0.25], 0).unwrap();
+        let (dj, dk): (f64, f64) = (0.0625, 0.5625);
+        let f = 1.0 / (1.0 + (-10.0 * (dj - dk) / (dj + dk)).exp());
+        let fp = 10.0 * f * (1.0 - f);
+        close(lvq.codebook().prototype(0)[0], fp * dk / (dj + dk) * 0.25, "w^j");
+        close(lvq.codebook().prototype(1)[0], 1.0 + fp * dj / (dj + dk) * 0.75, "w^k");
     }
 
     #[test]

@@ -73,19 +73,106 @@ pub mod ss_glvq_factors {
         (2.0 * dj - 2.0 * dk - (1.0 - phi_j - phi_k) * (dj - dk).abs()) / (2.0 * (dj + dk))
     }
 
-    /// The distance factors of Eqs. 4.51–4.52:
+    /// The distance factors of Eqs. 4.51–4.52 as printed:
     /// `d_k (φ_j + φ_k + 1) / (d_j + d_k)²` for `w^j` and
-    /// `d_j (φ_j + φ_k + 1) / (d_j + d_k)²` for `w^k`.
+    /// `d_j (φ_j + φ_k + 1) / (d_j + d_k)²` for `w^k`. They are `∂g/∂d_j` and
+    /// `−∂g/∂d_k` of [`g`] only where `d_j ≥ d_k` ([`SsGlvqFactor::AsPrinted`]).
     #[inline]
     pub fn rates(dj: f64, dk: f64, phi_j: f64, phi_k: f64) -> (f64, f64) {
         let c = (phi_j + phi_k + 1.0) / ((dj + dk) * (dj + dk));
         (dk * c, dj * c)
+    }
+
+    /// `∂g/∂d_j` and `−∂g/∂d_k` of Appendix A's [`g`], in both of its cases.
+    /// With `c = 1 − φ_j − φ_k` and `D = d_j − d_k`, `g = (2D − c|D|)/(2(d_j + d_k))`:
+    ///
+    /// - `d_j ≥ d_k` (`|D| = D`): `g = (1 + φ_j + φ_k) D / (2(d_j + d_k))`, so
+    ///   the factor is `(1 + φ_j + φ_k)`, as Eqs. 4.51–4.52 print it;
+    /// - `d_j < d_k` (`|D| = −D`): `g = (3 − φ_j − φ_k) D / (2(d_j + d_k))`, so
+    ///   the factor is `(3 − φ_j − φ_k)`;
+    ///
+    /// each times `d_k / (d_j + d_k)²` for `w^j` and `d_j / (d_j + d_k)²` for
+    /// `w^k`, because `∂(D/(d_j + d_k))/∂d_j = 2d_k/(d_j + d_k)²` (the 2
+    /// cancels the ½). At `d_j = d_k`, where `g` has a kink, the first case
+    /// is used ([`SsGlvqFactor::Gradient`]).
+    #[inline]
+    pub fn gradient_rates(dj: f64, dk: f64, phi_j: f64, phi_k: f64) -> (f64, f64) {
+        let factor = if dj >= dk {
+            1.0 + phi_j + phi_k
+        } else {
+            3.0 - phi_j - phi_k
+        };
+        let c = factor / ((dj + dk) * (dj + dk));
+        (dk * c, dj * c)
+    }
+}
+
+/// Which distance factors the self-supervised GLVQ step (Eqs. 4.51–4.52)
+/// uses.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SsGlvqFactor {
+    /// The gradient of Appendix A's cost in both of its cases
+    /// ([`ss_glvq_factors::gradient_rates`]): the default, because Appendix
+    /// A presents the rules as the stochastic gradient descent of that cost.
+    #[default]
+    Gradient,
+    /// `(1 + φ_j + φ_k)` whatever the case, as printed
+    /// ([`ss_glvq_factors::rates`]); the gradient only where `d_j ≥ d_k`.
+    AsPrinted,
+}
+
+impl SsGlvqFactor {
+    /// `(rate for w^j, rate for w^k)` before `α f'`.
+    #[inline]
+    pub fn rates(self, dj: f64, dk: f64, phi_j: f64, phi_k: f64) -> (f64, f64) {
+        match self {
+            SsGlvqFactor::Gradient => ss_glvq_factors::gradient_rates(dj, dk, phi_j, phi_k),
+            SsGlvqFactor::AsPrinted => ss_glvq_factors::rates(dj, dk, phi_j, phi_k),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Item of Appendix A: the gradient factors are `∂g/∂d_j` and
+    /// `−∂g/∂d_k` of `g` in both of its cases, by central differences on
+    /// random cases; the printed factor agrees only where `d_j > d_k`.
+    #[test]
+    fn gradient_rates_are_the_numerical_partials_of_g_in_both_cases() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let h = 1e-7;
+        let (mut above, mut below) = (0, 0);
+        for _ in 0..200 {
+            let (dj, dk): (f64, f64) = (rng.random_range(0.01..2.0), rng.random_range(0.01..2.0));
+            if (dj - dk).abs() < 1e-3 {
+                continue;
+            }
+            let (pj, pk) = (rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+            let dg_dj = (ss_glvq_factors::g(dj + h, dk, pj, pk) - ss_glvq_factors::g(dj - h, dk, pj, pk)) / (2.0 * h);
+            let dg_dk = (ss_glvq_factors::g(dj, dk + h, pj, pk) - ss_glvq_factors::g(dj, dk - h, pj, pk)) / (2.0 * h);
+            let (rj, rk) = ss_glvq_factors::gradient_rates(dj, dk, pj, pk);
+            for (a, b, what) in [(rj, dg_dj, "w^j"), (rk, -dg_dk, "w^k")] {
+                assert!(
+                    (a - b).abs() <= 1e-6 * a.abs().max(b.abs()),
+                    "{what} at d_j {dj}, d_k {dk}: {a} vs {b}"
+                );
+            }
+            let (pj_rate, _) = ss_glvq_factors::rates(dj, dk, pj, pk);
+            if dj > dk {
+                above += 1;
+                assert!((pj_rate - rj).abs() <= 1e-12 * rj.abs());
+            } else {
+                below += 1;
+                let expected_ratio = (1.0 + pj + pk) / (3.0 - pj - pk);
+                assert!((pj_rate / rj - expected_ratio).abs() < 1e-12);
+            }
+        }
+        assert!(above > 50 && below > 50);
+    }
 
     #[test]
     fn running_stats_by_hand() {

@@ -169,6 +169,13 @@ pub fn fisher_scores_into(wp: &WeightedPrototypes<'_>, scratch: &mut FisherScrat
     ratio_scores_into(&s.sb, &s.sw, out);
 }
 
+impl FisherScratch {
+    /// `(S_B, S_W)` per dimension of the last [`fisher_scores_into`] call.
+    pub(crate) fn between_within(&self) -> (&[f64], &[f64]) {
+        (&self.sb, &self.sw)
+    }
+}
+
 /// The per-dimension ratio `S_B(l) / S_W(l)` (Eqs. 5.9, 5.20) with the
 /// degenerate-dimension rules of notes.md: `0/0` (or anything non-finite)
 /// scores 0; a positive between-class variance over a zero within-class

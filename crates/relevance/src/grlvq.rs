@@ -90,6 +90,57 @@ mod tests {
     use super::*;
     use crate::testing::{ctx, Labels};
 
+    /// The raw update (before clamping and normalising) is `−β ∇_λ E` with
+    /// `E = f(g)/2`: Eq. 4.42 under the weighted distance gives
+    /// `∂g/∂λ_l = 2(d_K (x_l − w^J_l)² − d_J (x_l − w^K_l)²)/(d_J + d_K)²`,
+    /// and Eqs. 5.2–5.3 absorb the 2 in `β`. Central differences on random
+    /// cases, `f` the sigmoid of steepness 1.
+    #[test]
+    fn raw_update_is_minus_beta_times_the_numerical_gradient() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let dim = 4;
+        let judge = Labels::new(vec![0, 1], 0);
+        for case in 0..50 {
+            let protos: Vec<f64> = (0..2 * dim).map(|_| rng.random_range(0.0..1.0)).collect();
+            let x: Vec<f64> = (0..dim).map(|_| rng.random_range(0.0..1.0)).collect();
+            let raw: Vec<f64> = (0..dim).map(|_| rng.random_range(0.1..1.0)).collect();
+            let total: f64 = raw.iter().sum();
+            let lambda: Vec<f64> = raw.iter().map(|r| r / total).collect();
+            let d = |lam: &[f64], w: &[f64]| -> f64 { (0..dim).map(|l| lam[l] * (x[l] - w[l]).powi(2)).sum() };
+            let cost = |lam: &[f64]| -> f64 {
+                let (dj, dk) = (d(lam, &protos[..dim]), d(lam, &protos[dim..]));
+                0.5 / (1.0 + (-(dj - dk) / (dj + dk)).exp())
+            };
+            let (dj, dk) = (d(&lambda, &protos[..dim]), d(&lambda, &protos[dim..]));
+            let f = 1.0 / (1.0 + (-(dj - dk) / (dj + dk)).exp());
+            let ev = LvqEvent::Pair {
+                correct: 0,
+                incorrect: 1,
+                d_correct: dj,
+                d_incorrect: dk,
+                dfdg: f * (1.0 - f),
+            };
+            let dists = [dj, dk];
+            let c = ctx(&x, &protos, dim, &lambda, &dists, ev, &judge);
+            let beta = 0.1;
+            let mut updated = lambda.clone();
+            Grlvq { beta }.update(&c, &mut updated);
+            for l in 0..dim {
+                let h = 1e-6;
+                let (mut a, mut b) = (lambda.clone(), lambda.clone());
+                a[l] += h;
+                b[l] -= h;
+                let numerical = -beta * (cost(&a) - cost(&b)) / (2.0 * h);
+                let analytic = updated[l] - lambda[l];
+                assert!(
+                    (analytic - numerical).abs() <= 1e-6 * analytic.abs().max(numerical.abs()).max(1e-9),
+                    "case {case}, λ_{l}: {analytic} vs {numerical}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn hand_computed_pair_update() {
         // x = (0, 0); w^J = (1, 0), w^K = (0, 2); λ = (½, ½):

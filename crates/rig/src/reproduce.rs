@@ -205,6 +205,7 @@ pub fn run_experiment(
         rates: e.rates,
         output_relevance_every: None,
         glvq_gradient: GlvqGradient::default(),
+        glvq_sigmoid: afford_learner::lvq::GlvqSigmoid::default(),
         leave_one_group_out: true,
         edge_votes,
         seed,

@@ -13,7 +13,7 @@ use afford_learner::lattice::{Lattice, LatticeShape};
 use afford_learner::learner::{
     canonical_notation, LearnerKind as SsKind, LearnerParams, PhaseSwitch, SelfSupervisedLearner,
 };
-use afford_learner::lvq::{balanced_labels, GlvqGradient, LvqParams, LvqRule, SupervisedLvq};
+use afford_learner::lvq::{balanced_labels, GlvqGradient, GlvqSigmoid, LvqParams, LvqRule, SupervisedLvq};
 use afford_learner::scaling::MinMaxScaler;
 use afford_learner::schedule::Schedule;
 use afford_learner::view::Scaling;
@@ -343,6 +343,7 @@ pub(crate) struct BuildSpec<'a> {
     pub train_outputs: &'a [Vec<f64>],
     pub output_relevance_every: Option<u64>,
     pub glvq_gradient: GlvqGradient,
+    pub glvq_sigmoid: GlvqSigmoid,
     pub edge_votes: afford_learner::meta::EdgeVotes,
 }
 
@@ -395,6 +396,7 @@ impl GridLearner {
                 p.output.scaling = Scaling::MinMax(MinMaxScaler::fit(spec.train_outputs)?);
                 p.seed = spec.seed;
                 p.glvq_gradient = spec.glvq_gradient;
+                p.glvq_sigmoid = spec.glvq_sigmoid;
                 p.meta.edge_votes = spec.edge_votes;
                 let m = p.input.rows * p.input.cols;
                 let rule = relevance.rule(spec.rates.beta, m, din);
@@ -413,6 +415,7 @@ impl GridLearner {
                     rule: LvqRule::Glvq {
                         steepness: 1.0,
                         gradient: spec.glvq_gradient,
+                        sigmoid: spec.glvq_sigmoid,
                     },
                     alpha,
                 };

@@ -47,7 +47,7 @@ pub use run::{append_line, end_table, run_and_write, Preset, Written};
 
 use std::sync::Mutex;
 
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 use indicatif::ProgressBar;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -82,6 +82,10 @@ pub struct OnlineProtocol {
     /// or FC2).
     #[serde(default)]
     pub glvq_gradient: GlvqGradient,
+    /// The GLVQ sigmoid of the supervised GLVQs and the self-supervised
+    /// GLVQ ([`GlvqSigmoid`]).
+    #[serde(default)]
+    pub glvq_sigmoid: GlvqSigmoid,
     /// Leave-one-group-out instead of stratified k-fold: each fold tests on
     /// all samples of one group of [`DualView::groups`] (one object: the
     /// LOOOCV of Sec. 7.3.2) and trains on the others; `folds` is then unused.
@@ -276,6 +280,7 @@ fn run_one(
         train_outputs: &train_outputs,
         output_relevance_every: protocol.output_relevance_every,
         glvq_gradient: protocol.glvq_gradient,
+        glvq_sigmoid: protocol.glvq_sigmoid,
         edge_votes: protocol.edge_votes,
     })?;
     let test = TestSet {
@@ -329,7 +334,8 @@ fn run_one(
 /// let data = DualView::three_class(0);
 /// let protocol = OnlineProtocol { folds: 3, trials: 1, epochs: 2, every: 22, rates: Rates::three_class(0.5),
 ///                                 output_relevance_every: Some(66),
-///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::AsPrinted,
+///                                 glvq_gradient: afford_learner::lvq::GlvqGradient::RelevanceWeighted,
+///                                 glvq_sigmoid: afford_learner::lvq::GlvqSigmoid::PhaseTime,
 ///                                 leave_one_group_out: false,
 ///                                 edge_votes: afford_learner::meta::EdgeVotes::Ignore, seed: 1 };
 /// let learners = [GridLearner::parse("SSSOM").unwrap(), GridLearner::parse("LVQ1").unwrap()];
@@ -520,7 +526,8 @@ mod tests {
             every: 20,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
-            glvq_gradient: GlvqGradient::AsPrinted,
+            glvq_gradient: GlvqGradient::default(),
+            glvq_sigmoid: GlvqSigmoid::default(),
             leave_one_group_out: false,
             edge_votes: afford_learner::meta::EdgeVotes::Ignore,
             seed: 4,

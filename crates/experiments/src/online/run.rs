@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use afford_learner::lvq::GlvqGradient;
+use afford_learner::lvq::{GlvqGradient, GlvqSigmoid};
 use indicatif::ProgressBar;
 
 use super::figures::{write_figures, FigureSet};
@@ -57,7 +57,8 @@ impl Preset {
                 every,
                 rates: Rates::three_class(switch),
                 output_relevance_every: Some(per_epoch),
-                glvq_gradient: GlvqGradient::AsPrinted,
+                glvq_gradient: GlvqGradient::default(),
+                glvq_sigmoid: GlvqSigmoid::default(),
                 leave_one_group_out: false,
                 edge_votes: afford_learner::meta::EdgeVotes::Ignore,
                 seed,
@@ -113,7 +114,8 @@ impl Preset {
                 every: (planned / evaluations).max(1),
                 rates: Rates::five_class(alpha, alpha),
                 output_relevance_every: Some((planned / 10).max(1)),
-                glvq_gradient: GlvqGradient::AsPrinted,
+                glvq_gradient: GlvqGradient::default(),
+                glvq_sigmoid: GlvqSigmoid::default(),
                 leave_one_group_out: false,
                 edge_votes: afford_learner::meta::EdgeVotes::Ignore,
                 seed,
@@ -253,7 +255,8 @@ mod tests {
             every: 22,
             rates: Rates::three_class(0.5),
             output_relevance_every: Some(66),
-            glvq_gradient: GlvqGradient::AsPrinted,
+            glvq_gradient: GlvqGradient::default(),
+            glvq_sigmoid: GlvqSigmoid::default(),
             leave_one_group_out: false,
             edge_votes: afford_learner::meta::EdgeVotes::Ignore,
             seed: 2,
