@@ -292,6 +292,9 @@ fn train_and_report<R: RelevanceRule>(
             .progress_chars("=> "),
     );
     bar.set_prefix(learner.notation());
+    if let Some(w) = few_pairs_warning(train.len(), a.rows, a.cols) {
+        eprintln!("{w}");
+    }
     let mut order = train.to_vec();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed);
     for _ in 0..epochs {
@@ -351,6 +354,20 @@ fn warn_if_far_out<R: RelevanceRule>(
     Ok(())
 }
 
+/// A warning when the sheet has more prototypes than there are training
+/// pairs: most prototypes then never win a sample, and the meta-clustering
+/// and the Hebbian map see mostly untrained nodes.
+pub(crate) fn few_pairs_warning(pairs: usize, rows: usize, cols: usize) -> Option<String> {
+    let m = rows * cols;
+    (pairs < m).then(|| {
+        let side = ((pairs as f64 / 2.0).sqrt().floor() as usize).max(2);
+        format!(
+            "warning: {pairs} training pairs for {m} prototypes per view ({rows}×{cols}): most prototypes will \
+             never win a sample; try a smaller sheet, e.g. --rows {side} --cols {side}"
+        )
+    })
+}
+
 fn report<R: RelevanceRule>(
     learner: &SelfSupervisedLearner<R>,
     c: &CrossViewClassifier,
@@ -405,7 +422,7 @@ fn report<R: RelevanceRule>(
         None => None,
     };
     outln!(
-        "  class   training samples   labelled input prototypes{}",
+        "  class   training samples   labelled input prototypes (not culled){}",
         if truth.is_some() {
             "   majority ground truth"
         } else {
@@ -417,7 +434,14 @@ fn report<R: RelevanceRule>(
             .as_ref()
             .map(|t| t[l].map_or("—".to_string(), |g| data.label_names[g].clone()))
             .unwrap_or_default();
-        outln!("  {:<7} {:<18} {:<26} {}", l + 1, samples[l], protos[l], gt)?;
+        outln!("  {:<7} {:<18} {:<39} {}", l + 1, samples[l], protos[l], gt)?;
+    }
+    for l in (0..k).filter(|&l| protos[l] == 0) {
+        outln!(
+            "  note: class {} has no labelled input prototype: it was discovered in the output view, but no \
+             input prototype predicts it, so it is never predicted from the input features",
+            l + 1
+        )?;
     }
     if let (Some(l), false) = (&data.labels, test.is_empty()) {
         let pick = |rows: &[usize], v: &Vec<Vec<f64>>| rows.iter().map(|&i| v[i].clone()).collect::<Vec<_>>();
@@ -441,7 +465,18 @@ fn report<R: RelevanceRule>(
 
 #[cfg(test)]
 mod tests {
-    use super::default_epochs;
+    use super::{default_epochs, few_pairs_warning};
+
+    #[test]
+    fn few_pairs_warn_and_suggest_a_smaller_sheet() {
+        let w = few_pairs_warning(24, 7, 7).unwrap();
+        assert!(
+            w.contains("24 training pairs for 49 prototypes") && w.contains("--rows 3 --cols 3"),
+            "{w}"
+        );
+        assert!(few_pairs_warning(128, 7, 7).is_none());
+        assert!(few_pairs_warning(3, 7, 7).unwrap().contains("--rows 2 --cols 2"));
+    }
 
     #[test]
     fn default_epochs_are_the_long_regime_in_samples() {

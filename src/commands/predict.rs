@@ -152,7 +152,8 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         let s = score(&c, &data.outputs, l, &data.inputs, &data.outputs, l)?;
         eprintln!(
             "scored    class discovery {:.1}%   class prediction {:.1}%   ({} rows, k* = {}; each class \
-             labelled by the most frequent --label among these rows, Sec. 7.2.2)",
+             labelled by the most frequent --label among these rows, Sec. 7.2.2, so rows of one label \
+             alone always score 100% discovery)",
             100.0 * s.discovery,
             100.0 * s.prediction,
             data.inputs.len(),

@@ -107,3 +107,9 @@ pub mod prelude {
     pub use crate::synthetic::{three_class_dual_view, DualViewData};
     pub use crate::view::{Scaling, ViewParams};
 }
+
+/// The workspace README's Rust examples, run as doctests so that they keep
+/// compiling and running as written.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
