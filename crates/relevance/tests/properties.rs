@@ -1,14 +1,15 @@
 //! Property tests: whatever the codebook, samples and events, every rule's
 //! weights (after the learner's clamping and normalisation, `apply_update`)
 //! stay finite, non-negative and sum to 1; FC1 at classification time and
-//! SRNG likewise.
+//! SRNG likewise. Because the seam alone would guarantee that, each rule's
+//! raw update (before the seam) is also checked against its own equation.
 
 use afford_relevance::any::AnyRule;
 use afford_relevance::fc1::{fc1_relevances, Fc1};
 use afford_relevance::fc2::Fc2;
 use afford_relevance::grlvq::Grlvq;
 use afford_relevance::rlvq::Rlvq;
-use afford_relevance::seam::{apply_update, LabelJudge, LvqEvent, RelevanceContext};
+use afford_relevance::seam::{apply_update, LabelJudge, LvqEvent, RelevanceContext, RelevanceRule};
 use afford_relevance::srng::{Srng, SrngParams};
 use proptest::prelude::*;
 
@@ -142,6 +143,82 @@ proptest! {
             }
             prop_assert!(valid(s.relevances()), "{:?}", s.relevances());
             prop_assert!(s.prototypes().iter().all(|v| v.is_finite()));
+        }
+    }
+
+    /// The raw updates, before the seam: RLVQ (Eq. 5.1) and GRLVQ (Eqs.
+    /// 5.2–5.3) change every known dimension by exactly their formula and
+    /// leave missing ones alone; FC1 and FC2 average normalised scores, so
+    /// their raw weights are already a distribution.
+    #[test]
+    fn raw_updates_follow_their_equations((dim, protos, labels, samples) in setup(), glvq: bool) {
+        let lambda = vec![1.0 / dim as f64; dim];
+        for (step, (x, y)) in samples.iter().enumerate() {
+            let d = distances(x, &protos, &lambda);
+            let pair = match (argmin(&d, |i| labels[i] == *y), argmin(&d, |i| labels[i] != *y)) {
+                (Some(j), Some(k)) if d[j] + d[k] > 0.0 => Some((j, k, d[j], d[k])),
+                _ => None,
+            };
+            let event = match (glvq, pair) {
+                (true, Some((j, k, dj, dk))) => {
+                    let g = (dj - dk) / (dj + dk);
+                    let f = 1.0 / (1.0 + (-g).exp());
+                    LvqEvent::Pair { correct: j, incorrect: k, d_correct: dj, d_incorrect: dk, dfdg: f * (1.0 - f) }
+                }
+                _ => {
+                    let w = argmin(&d, |_| true).unwrap();
+                    LvqEvent::Winner { winner: w, correct: labels[w] == *y }
+                }
+            };
+            let judge = LabelJudge { labels: &labels, class: *y };
+            let ctx = RelevanceContext {
+                step: step as u64,
+                sample: x,
+                prototypes: &protos,
+                dim,
+                relevances: &lambda,
+                distances: &d,
+                event,
+                judge: &judge,
+            };
+            let row = |i: usize| &protos[i * dim..(i + 1) * dim];
+            let beta = 0.5;
+            let mut raw = lambda.clone();
+            Rlvq { beta }.update(&ctx, &mut raw);
+            if let LvqEvent::Winner { winner, correct } = event {
+                for l in 0..dim {
+                    let expected = if x[l].is_nan() {
+                        lambda[l]
+                    } else {
+                        let s = beta * (x[l] - row(winner)[l]).powi(2);
+                        if correct { lambda[l] - s } else { lambda[l] + s }
+                    };
+                    prop_assert!((raw[l] - expected).abs() <= 1e-12 * expected.abs().max(1.0), "RLVQ λ_{}: {} vs {}", l, raw[l], expected);
+                }
+            }
+            let mut raw = lambda.clone();
+            let changed = Grlvq { beta }.update(&ctx, &mut raw);
+            match event {
+                LvqEvent::Pair { correct: j, incorrect: k, d_correct: dj, d_incorrect: dk, dfdg } => {
+                    let s2 = (dj + dk) * (dj + dk);
+                    for l in 0..dim {
+                        let expected = if x[l].is_nan() {
+                            lambda[l]
+                        } else {
+                            lambda[l] - beta * dfdg * (dk / s2 * (x[l] - row(j)[l]).powi(2) - dj / s2 * (x[l] - row(k)[l]).powi(2))
+                        };
+                        prop_assert!((raw[l] - expected).abs() <= 1e-12 * expected.abs().max(1.0), "GRLVQ λ_{}: {} vs {}", l, raw[l], expected);
+                    }
+                }
+                LvqEvent::Winner { .. } => prop_assert!(!changed && raw == lambda, "GRLVQ ignores LVQ1 events"),
+            }
+            for rule in [AnyRule::Fc1(Fc1::new(labels.clone())), AnyRule::Fc2(Fc2::supervised(labels.clone()))] {
+                let mut rule = rule;
+                let mut raw = lambda.clone();
+                if rule.update(&ctx, &mut raw) {
+                    prop_assert!(valid(&raw), "{}: raw {:?}", rule.name("LVQ"), raw);
+                }
+            }
         }
     }
 }
