@@ -90,6 +90,27 @@ impl ViewData {
 }
 
 impl DataArgs {
+    /// The id column carried through to `predict`'s CSV: `column` when
+    /// given, else a column named `trial` when the file has one (a campaign
+    /// export's), else none. Generated data has none.
+    pub fn ids(&self, column: Option<&str>) -> Result<Option<(String, Vec<String>)>, CliError> {
+        let Some(path) = &self.data else {
+            return match column {
+                Some(_) => Err(CliError::Usage("--id selects a column of --data FILE.csv".into())),
+                None => Ok(None),
+            };
+        };
+        let table = Table::read(path)?;
+        let c = match column {
+            Some(name) => table.column(name)?,
+            None => match table.headers().iter().position(|h| h == "trial") {
+                Some(c) => c,
+                None => return Ok(None),
+            },
+        };
+        Ok(Some((table.headers()[c].clone(), table.text(c))))
+    }
+
     /// Loads the views; `need_output` is false for prediction, where the
     /// output view is read only to score against --label. `default_input`
     /// and `default_output` name the columns when --input or --output is
@@ -158,5 +179,46 @@ impl DataArgs {
             source: path.display().to_string(),
             lines: table.lines().to_vec(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(path: &std::path::Path) -> DataArgs {
+        DataArgs {
+            data: Some(path.to_path_buf()),
+            input: None,
+            output: None,
+            label: None,
+        }
+    }
+
+    #[test]
+    fn ids_default_to_a_trial_column_and_name_a_missing_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let with = dir.path().join("with.csv");
+        std::fs::write(&with, "trial,x,y\n0007-book,1,2\n\"0008,can\",3,4\n").unwrap();
+        let (name, ids) = args(&with).ids(None).unwrap().unwrap();
+        assert_eq!(
+            (name.as_str(), ids),
+            ("trial", vec!["0007-book".to_string(), "0008,can".to_string()])
+        );
+        let (name, ids) = args(&with).ids(Some("y")).unwrap().unwrap();
+        assert_eq!((name.as_str(), ids), ("y", vec!["2".to_string(), "4".to_string()]));
+        let e = args(&with).ids(Some("nosuch")).unwrap_err().to_string();
+        assert!(e.contains("nosuch") && e.contains("with.csv"), "{e}");
+        let without = dir.path().join("without.csv");
+        std::fs::write(&without, "x,y\n1,2\n").unwrap();
+        assert!(args(&without).ids(None).unwrap().is_none());
+        let generated = DataArgs {
+            data: None,
+            input: None,
+            output: None,
+            label: None,
+        };
+        assert!(generated.ids(None).unwrap().is_none());
+        assert!(generated.ids(Some("trial")).is_err());
     }
 }

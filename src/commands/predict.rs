@@ -25,6 +25,10 @@ pub struct PredictArgs {
     /// Classify with prototype culling (PC).
     #[arg(long)]
     pub culling: bool,
+    /// A column copied into the output's first column to say which row
+    /// each prediction is for [default: `trial` when the file has one]
+    #[arg(long)]
+    pub id: Option<String>,
     /// Seed of the generated data when no --data is given.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -92,7 +96,13 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         ));
     }
     let k = c.k_star();
-    let mut text = String::from("row,class,bmu,bmu_culled");
+    let ids = a.data.ids(a.id.as_deref())?;
+    let mut text = String::new();
+    if let Some((name, _)) = &ids {
+        text.push_str(&csv_field(name));
+        text.push(',');
+    }
+    text.push_str("row,class,bmu,bmu_culled");
     for l in 1..=k {
         text.push_str(&format!(",p_class{l}"));
     }
@@ -104,6 +114,10 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         let p = c
             .predict(x)
             .map_err(|e| CliError::Usage(format!("{}: {e}", data.at(i))))?;
+        if let Some((_, values)) = &ids {
+            text.push_str(&csv_field(&values[i]));
+            text.push(',');
+        }
         text.push_str(&format!(
             "{},{},{},{}",
             i + 1,
@@ -197,6 +211,7 @@ mod tests {
             model,
             out: Some(dir.path().join("out.csv")),
             culling: false,
+            id: None,
             seed: 0,
         })
         .unwrap_err()

@@ -395,6 +395,15 @@ impl Table {
             .collect()
     }
 
+    /// The text of `column` in every data row, as written (e.g. an id
+    /// column carried through to an output file).
+    pub fn text(&self, column: usize) -> Vec<String> {
+        self.rows
+            .iter()
+            .map(|r| r.get(column).cloned().unwrap_or_default())
+            .collect()
+    }
+
     /// A column of class labels (any text), as indices into the sorted list
     /// of distinct labels, which is returned too.
     pub fn labels(&self, column: usize) -> Result<(Vec<usize>, Vec<String>), DataError> {
