@@ -303,22 +303,5 @@ fn draw_line(img: &mut image::RgbImage, a: [f64; 2], b: [f64; 2], c: image::Rgb<
 /// Depth as false colour between its 2nd and 98th percentiles: near is
 /// red–yellow, far blue; missing pixels black.
 pub fn depth_preview(d: &afford_perception::cloud::DepthImage) -> image::RgbImage {
-    let mut v: Vec<f32> = d.data.iter().copied().filter(|x| x.is_finite()).collect();
-    v.sort_by(f32::total_cmp);
-    let (lo, hi) = match v.len() {
-        0 => (0.0, 1.0),
-        n => (v[n / 50], v[(n * 49 / 50).min(n - 1)].max(v[n / 50] + 1e-3)),
-    };
-    image::RgbImage::from_fn(d.width, d.height, |x, y| {
-        let z = d.data[(y * d.width + x) as usize];
-        if !z.is_finite() {
-            return image::Rgb([0, 0, 0]);
-        }
-        let t = ((z - lo) / (hi - lo)).clamp(0.0, 1.0);
-        // warm (near) to cool (far)
-        let r = (255.0 * (1.0 - t)) as u8;
-        let g = (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8;
-        let b = (255.0 * t) as u8;
-        image::Rgb([r, g, b])
-    })
+    afford_sim::output::depth_preview(d.width, d.height, &d.data)
 }

@@ -7,7 +7,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use image::{ImageBuffer, Luma};
+use image::{ImageBuffer, Luma, Rgb, RgbImage};
 use serde::Serialize;
 
 use crate::camera::{CameraInfo, Intrinsics};
@@ -39,6 +39,89 @@ pub fn write_depth_png(path: &Path, depth: &DepthImage) -> Result<()> {
         ImageBuffer::from_raw(depth.width, depth.height, depth.to_millimetres())
             .ok_or_else(|| img_err(path, "depth buffer size does not match its dimensions"))?;
     buf.save(path).map_err(|e| img_err(path, e))
+}
+
+/// A depth image coloured for people to look at: near warm (red), far cool
+/// (blue), missing pixels black. The colour range is the 2nd to the 98th
+/// percentile of the valid depths, so one far pixel does not wash out the
+/// scene. `data` holds `width × height` depths in any unit.
+///
+/// ```
+/// let img = afford_sim::output::depth_preview(2, 1, &[0.5, 1.5]);
+/// assert!(img.get_pixel(0, 0)[0] > img.get_pixel(1, 0)[0]); // the near pixel is redder
+/// assert_eq!(afford_sim::output::depth_preview(1, 1, &[f32::NAN]).get_pixel(0, 0).0, [0, 0, 0]);
+/// ```
+pub fn depth_preview(width: u32, height: u32, data: &[f32]) -> RgbImage {
+    let mut v: Vec<f32> = data.iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
+    v.sort_by(f32::total_cmp);
+    let (lo, hi) = match v.len() {
+        0 => (0.0, 1.0),
+        n => (v[n / 50], v[(n * 49 / 50).min(n - 1)].max(v[n / 50] + 1e-3)),
+    };
+    RgbImage::from_fn(width, height, |x, y| {
+        let z = data.get((y * width + x) as usize).copied().unwrap_or(f32::NAN);
+        if !(z.is_finite() && z > 0.0) {
+            return Rgb([0, 0, 0]);
+        }
+        let t = ((z - lo) / (hi - lo)).clamp(0.0, 1.0);
+        let r = (255.0 * (1.0 - t)) as u8;
+        let g = (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8;
+        let b = (255.0 * t) as u8;
+        Rgb([r, g, b])
+    })
+}
+
+/// The colour of each instance id in [`mask_preview`]: nothing black, table
+/// grey, rail blue, arm orange, object green; other ids a fixed hue each.
+pub fn instance_colour(id: u8) -> [u8; 3] {
+    match id {
+        0 => [0, 0, 0],
+        1 => [150, 150, 150],
+        2 => [40, 90, 220],
+        3 => [240, 140, 20],
+        4 => [30, 200, 60],
+        other => {
+            let h = other.wrapping_mul(97);
+            [h, h.wrapping_mul(31), 255 - h]
+        }
+    }
+}
+
+/// An instance mask in false colour ([`instance_colour`]).
+pub fn mask_preview(mask: &InstanceMask) -> RgbImage {
+    RgbImage::from_fn(mask.width, mask.height, |x, y| {
+        Rgb(instance_colour(
+            mask.data.get((y * mask.width + x) as usize).copied().unwrap_or(0),
+        ))
+    })
+}
+
+/// `dir/name.png` → `dir/name_preview.png`.
+fn preview_path(path: &Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    path.with_file_name(format!("{stem}_preview.png"))
+}
+
+/// Writes a depth PNG and its colourised preview beside it
+/// (`<name>_preview.png`); returns both paths.
+pub fn write_depth_png_with_preview(path: &Path, depth: &DepthImage) -> Result<[PathBuf; 2]> {
+    write_depth_png(path, depth)?;
+    let p = preview_path(path);
+    depth_preview(depth.width, depth.height, &depth.data)
+        .save(&p)
+        .map_err(|e| img_err(&p, e))?;
+    Ok([path.to_path_buf(), p])
+}
+
+/// Writes an instance mask PNG and its false-colour preview beside it
+/// (`<name>_preview.png`); returns both paths.
+pub fn write_mask_png_with_preview(path: &Path, mask: &InstanceMask) -> Result<[PathBuf; 2]> {
+    write_mask_png(path, mask)?;
+    let p = preview_path(path);
+    mask_preview(mask).save(&p).map_err(|e| img_err(&p, e))?;
+    Ok([path.to_path_buf(), p])
 }
 
 /// Writes an instance mask as an 8-bit PNG of ids (0 nothing, 1 table, 2 rail, 3 arm, 4 object).
@@ -112,9 +195,7 @@ pub fn write_frames(dir: &Path, frames: &Frames) -> Result<Vec<PathBuf>> {
         out.push(p);
     }
     if let Some(d) = &frames.depth {
-        let p = dir.join(format!("{name}_depth.png"));
-        write_depth_png(&p, d)?;
-        out.push(p);
+        out.extend(write_depth_png_with_preview(&dir.join(format!("{name}_depth.png")), d)?);
         let p = dir.join(format!("{name}_depth.ply"));
         let (col, ch) = match (&frames.colour, &frames.intensity) {
             (Some(c), _) => (Some(c.as_raw().as_slice()), 3),
@@ -206,9 +287,10 @@ pub fn write_pre_push(dir: &Path, pre: &PrePush) -> Result<Vec<PathBuf>> {
         out.extend(write_frames(&sensors, f)?);
     }
     for m in &pre.truth.masks {
-        let p = masks.join(format!("{}.png", m.camera));
-        write_mask_png(&p, m)?;
-        out.push(p);
+        out.extend(write_mask_png_with_preview(
+            &masks.join(format!("{}.png", m.camera)),
+            m,
+        )?);
     }
     #[derive(Serialize)]
     struct ObjectFile<'a> {
@@ -263,9 +345,10 @@ pub fn write_trial(dir: &Path, trial: &Trial) -> Result<Vec<PathBuf>> {
             out.extend(write_frames(&sensors.join(sub), f)?);
         }
         for m in ms {
-            let p = masks.join(format!("{sub}_{}.png", m.camera));
-            write_mask_png(&p, m)?;
-            out.push(p);
+            out.extend(write_mask_png_with_preview(
+                &masks.join(format!("{sub}_{}.png", m.camera)),
+                m,
+            )?);
         }
     }
     if let Some(first) = trial.sensors.video.first() {
@@ -285,7 +368,7 @@ pub fn write_trial(dir: &Path, trial: &Trial) -> Result<Vec<PathBuf>> {
             }
             let dp = if let Some(d) = &f.depth {
                 let name = format!("depth_{i:05}.png");
-                write_depth_png(&vdir.join(&name), d)?;
+                write_depth_png_with_preview(&vdir.join(&name), d)?;
                 name
             } else {
                 String::new()
@@ -296,7 +379,7 @@ pub fn write_trial(dir: &Path, trial: &Trial) -> Result<Vec<PathBuf>> {
         std::fs::write(&p, index).map_err(|e| SimError::io(&p, e))?;
         out.push(p);
         for (i, m) in trial.truth.video_masks.iter().enumerate() {
-            write_mask_png(&mdir.join(format!("{i:05}.png")), m)?;
+            write_mask_png_with_preview(&mdir.join(format!("{i:05}.png")), m)?;
         }
     }
     let p = truth.join("trajectory.csv");
@@ -364,12 +447,21 @@ mod tests {
             "sensors/cameras/kinect.json",
             "sensors/kinect_colour.png",
             "sensors/kinect_depth.png",
+            "sensors/kinect_depth_preview.png",
             "sensors/kinect_depth.ply",
             "truth/masks/kinect.png",
+            "truth/masks/kinect_preview.png",
             "truth/object.json",
         ] {
             assert!(dir.path().join(f).is_file(), "{f}");
         }
+        // The preview is a colour image of the depth's size.
+        let preview = image::open(dir.path().join("sensors/kinect_depth_preview.png"))
+            .unwrap()
+            .to_rgb8();
+        let depth = image::open(dir.path().join("sensors/kinect_depth.png")).unwrap();
+        assert_eq!(preview.dimensions(), (depth.width(), depth.height()));
+        assert!(preview.pixels().any(|p| p.0 != [0, 0, 0]));
         let ply = std::fs::read(dir.path().join("sensors/kinect_depth.ply")).unwrap();
         let head = String::from_utf8_lossy(&ply[..300]);
         assert!(head.contains("element vertex") && head.contains("binary_little_endian"));
@@ -394,9 +486,11 @@ mod tests {
             "sensors/video/frames.csv",
             "sensors/video/colour_00000.png",
             "sensors/video/depth_00000.png",
+            "sensors/video/depth_00000_preview.png",
             "truth/trajectory.csv",
             "truth/trial.json",
             "truth/masks/video/00000.png",
+            "truth/masks/video/00000_preview.png",
         ] {
             assert!(tdir.join(f).is_file(), "{f}");
         }
