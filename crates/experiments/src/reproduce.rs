@@ -483,7 +483,12 @@ fn figure_7_1(report: &Report, data: &Dataset, dir: &Path) -> Result<()> {
         "Figure 7.1 ({}): mean final feature weights, random init, one epoch",
         thesis_row_name(&data.name)
     );
-    crate::plot::relevance_bars(&dir.join(format!("figure-7.1-{}.png", data.name)), &title, &series)
+    crate::plot::relevance_bars(
+        &dir.join(format!("figure-7.1-{}.png", data.name)),
+        &title,
+        &data.feature_names,
+        &series,
+    )
 }
 
 /// The settings behind a Table 7.3 report, one line: the LVQ regime, its

@@ -343,6 +343,7 @@ fn write_figures(
         relevance_bars(
             &out.join("input-relevance.png"),
             &format!("input relevance, {}", e.tag),
+            &data.input_names,
             &series,
         )?;
     }
@@ -350,6 +351,7 @@ fn write_figures(
         relevance_bars(
             &out.join("output-relevance.png"),
             &format!("output relevance (Sec. 5.3.2.1), {}", e.tag),
+            &data.output_names,
             &result.output_relevances,
         )?;
     }

@@ -243,7 +243,7 @@ pub fn write_figures(dir: &Path, tag: &str, result: &OnlineResult, set: FigureSe
                 "Mean final relevances ({kind}) — {}, {} epoch(s)",
                 result.dataset, result.protocol.epochs
             );
-            relevance_bars(&path, &title, chunk)?;
+            relevance_bars(&path, &title, &result.input_names, chunk)?;
             written.push(path);
         }
     }
