@@ -4,7 +4,7 @@
 //! push on each rig with a 320×240 video. Target: ≤ 300 ms per trial.
 //! `cargo bench -p afford-perception --bench perceive`.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common.rs"]
 mod common;
 
 use afford_perception::perceive::{perceive_trial, PerceiveParams};

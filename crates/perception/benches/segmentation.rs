@@ -5,7 +5,7 @@
 //!
 //! `cargo bench -p afford-perception --bench segmentation`
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common.rs"]
 mod common;
 
 use afford_perception::cloud::{DepthImage, Intrinsics, Rigid};

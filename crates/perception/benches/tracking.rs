@@ -11,7 +11,7 @@
 //!
 //! `cargo bench -p afford-perception --bench tracking`
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common.rs"]
 mod common;
 
 use afford_perception::cloud::{DepthImage, Rigid};

@@ -15,7 +15,7 @@
 //! window's outline, about what the object's edges sweep when it moves by a
 //! pixel. The defaults were chosen on 70 simulated trials of all 18
 //! catalogue objects of both rigs (five seeds per Katana object, three per
-//! KUKA object; `tests/tracking.rs`, `sweep`): with the other settings at
+//! KUKA object; `tests/it/tracking.rs`, `sweep`): with the other settings at
 //! their defaults every floor from 0.6 to 2.35 found every contact within
 //! two frames of the truth; 1.2 sits in the middle (a factor of two from
 //! either end). With the defaults, 56 of the 70 contacts are found at the

@@ -45,7 +45,7 @@
 //! ([`SegmentParams::roi_margin`]); the window's border pixels are background.
 //!
 //! Measured on rendered pre-push frames of the 18 catalogue objects
-//! (`tests/segmentation.rs`): IoU of `Y_FI` against the instance mask
+//! (`tests/it/segmentation.rs`): IoU of `Y_FI` against the instance mask
 //! 0.986–1.000 (Katana grey and KUKA RGB), of `M_FI` 0.92–0.98; the
 //! dominant-plane mask 0.89–0.97; table normal within 0.02°; 20–30 ms per
 //! 640×480 frame (`benches/segmentation.rs`).
@@ -202,7 +202,7 @@ impl SegmentParams {
     /// has no depth on either side of a depth edge, so a mask made of cluster
     /// pixels misses the object's outline (IoU 0.89–0.97 against the instance
     /// masks of the catalogue, against ≥ 0.986 for Alg. 6; measured in
-    /// `tests/segmentation.rs`).
+    /// `tests/it/segmentation.rs`).
     pub fn kuka() -> Self {
         SegmentParams {
             mode: Mode::GraphCut,

@@ -27,7 +27,7 @@
 //! RGB-D tracker is deterministic.
 //!
 //! Measured on 70 simulated trials of all 18 catalogue objects (five seeds
-//! per Katana object, three per KUKA object; `tests/tracking.rs`, `sweep`):
+//! per Katana object, three per KUKA object; `tests/it/tracking.rs`, `sweep`):
 //! centroid RMSE 1.4–4.4 mm (mean 2.5 mm), final error ≤ 5.9 mm.
 //!
 //! ## Readings of Alg. 7
@@ -164,7 +164,7 @@ pub struct ObjectPrior {
     /// frames displaced by the motion of the ray's intersection with the
     /// plane; this removes the perspective bias of a silhouette's centre
     /// (up to 1.2 cm for a 21 cm book seen at 45° from 0.9 m, measured in
-    /// `tests/tracking.rs`). `None`: the intersection itself is reported.
+    /// `tests/it/tracking.rs`). `None`: the intersection itself is reported.
     pub start_xy: Option<[f64; 2]>,
 }
 

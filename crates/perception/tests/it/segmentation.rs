@@ -2,11 +2,9 @@
 //! object of both rigs, scored against the simulator's instance masks. The
 //! ground truth (masks, table plane z = 0) is used here only to score.
 
-mod common;
-
 use std::sync::OnceLock;
 
-use common::workspace;
+use crate::common::workspace;
 
 use afford_perception::cloud::{DepthImage, Intrinsics, Rigid};
 use afford_perception::graphcut::ImageRef;
@@ -60,7 +58,7 @@ struct Inputs {
 }
 
 fn inputs(f: &afford_sim::sensor::Frames) -> Inputs {
-    let (depth, k, cam) = common::sensor_inputs(f);
+    let (depth, k, cam) = crate::common::sensor_inputs(f);
     Inputs { depth, k, cam }
 }
 
@@ -276,7 +274,7 @@ fn segmentation_is_deterministic() {
 }
 
 /// Every pose of every object, two render seeds (216 frames, ~30 s):
-/// `cargo test -p afford-perception --release --test segmentation -- --ignored`.
+/// `cargo test -p afford-perception --release --test it segmentation:: -- --ignored`.
 /// Measured: Y_FI IoU ≥ 0.958 everywhere (M_FI ≥ 0.875: eroding thin
 /// objects seen edge-on by the Kinect costs more).
 #[test]

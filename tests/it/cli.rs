@@ -2,9 +2,7 @@
 //! embedded data and from a user's CSV, predicting with a saved model, and
 //! the errors a user sees for bad input.
 
-mod common;
-
-use common::{afford, scratch, stderr, stdout, write_three_class_csv};
+use crate::common::{afford, scratch, stderr, stdout, write_three_class_csv};
 
 #[test]
 fn learn_with_no_arguments_runs_on_the_embedded_data_and_saves() {

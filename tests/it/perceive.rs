@@ -2,11 +2,9 @@
 //! `afford perceive` turns their sensor data into named object and effect
 //! features. The simulator's `truth/` is read here only to score.
 
-mod common;
-
 use std::path::Path;
 
-use common::{afford, scratch, stderr, stdout};
+use crate::common::{afford, scratch, stderr, stdout};
 
 fn workspace() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()

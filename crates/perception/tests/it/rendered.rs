@@ -1,11 +1,9 @@
 //! Perception on frames rendered by afford-sim. The simulator's ground truth
 //! (table plane z = 0, instance masks) is used here only to score the result.
 
-mod common;
-
 use std::sync::OnceLock;
 
-use common::{sensor_inputs, workspace};
+use crate::common::{sensor_inputs, workspace};
 
 use afford_perception::cloud::{depth_to_table_cloud, read_ply, PointCloud};
 use afford_perception::plane::{ransac_plane, remove_inliers, PlaneFit, RansacParams};
@@ -149,7 +147,7 @@ fn bare_table_plane_normal_within_one_degree_on_both_rigs() {
 /// Katana rig, quadric on rendered stereo depth: the object's points (chosen
 /// with the instance mask, so this tests the fit, not the segmentation) of a
 /// can are far more curved than a box's (a first look at Fig. 7.16; the
-/// sensor-only version over the whole catalogue is in `tests/features.rs`).
+/// sensor-only version over the whole catalogue is in `tests/it/features.rs`).
 #[test]
 fn katana_rendered_can_is_more_curved_than_a_box() {
     use afford_perception::quadric::fit_quadric;

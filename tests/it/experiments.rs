@@ -2,9 +2,7 @@
 //! binary: shortened runs that write CSV and JSON, and the errors a user
 //! sees for bad input.
 
-mod common;
-
-use common::{afford, scratch, text};
+use crate::common::{afford, scratch, text};
 
 #[test]
 fn shortened_table_7_2_writes_csv_json_and_figure() {

@@ -6,9 +6,7 @@
 //! frame. The ground truth (object pose per physics step, the arm–object
 //! contact interval) is used only to score.
 
-mod common;
-
-use common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, truth_at, video_background};
+use crate::common::{depth, depth_frames, intrinsics, pre_push_object, push_trial, truth_at, video_background};
 
 use afford_perception::cloud::{DepthImage, Rigid};
 use afford_perception::contact::{detect_contact, ContactParams, Reference};
@@ -251,7 +249,7 @@ fn cloud_tracker_reports_a_lost_object() {
 
 /// Robustness sweep over the whole catalogue, five seeds per Katana object
 /// and three per KUKA object (70 trials, a minute or two): run with
-/// `cargo test -p afford-perception --release --test tracking sweep -- --ignored --nocapture`.
+/// `cargo test -p afford-perception --release --test it tracking::sweep -- --ignored --nocapture`.
 /// Prints every trial's figures and fails at the end if any trial missed a
 /// criterion. The contact test's defaults were chosen on it.
 #[test]

@@ -1,9 +1,7 @@
 //! End-to-end tests of the online evaluation (Sec. 7.2): `afford evaluate`
 //! on a user's two-view CSV and a short `afford reproduce synthetic`.
 
-mod common;
-
-use common::{afford, scratch, stderr, stdout, write_three_class_csv};
+use crate::common::{afford, scratch, stderr, stdout, write_three_class_csv};
 
 #[test]
 fn evaluate_writes_curves_runs_and_figures_for_a_users_csv() {

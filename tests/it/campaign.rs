@@ -2,9 +2,7 @@
 //! report and export, a frozen (predict-only) campaign with the learner it
 //! saved, and the errors a user meets first.
 
-mod common;
-
-use common::{afford, scratch, stderr, stdout};
+use crate::common::{afford, scratch, stderr, stdout};
 
 fn scene(name: &str) -> String {
     format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"))

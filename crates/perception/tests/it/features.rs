@@ -15,8 +15,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-mod common;
-
 // ---------------------------------------------------------------- trajectories
 
 fn trajectory(n: usize, fps: f64, f: impl Fn(f64) -> [f64; 3]) -> Trajectory {
@@ -499,7 +497,7 @@ fn appearance_errors_are_typed() {
 // ---------------------------------------------------------------- Fig. 7.16
 
 mod katana {
-    use super::common::{sensor_inputs, workspace};
+    use crate::common::{sensor_inputs, workspace};
     use afford_perception::cloud::depth_to_table_cloud;
     use afford_perception::cluster::{largest_cluster, MeanShiftParams};
     use afford_perception::features3d::{object_features_b, part_surfaces, Features3dParams, Part};
