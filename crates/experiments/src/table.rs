@@ -154,11 +154,11 @@ impl Table {
     /// Reads a CSV file whose first row is the header.
     pub fn read(path: impl AsRef<Path>) -> Result<Self, DataError> {
         let path = path.as_ref();
-        let f = std::fs::File::open(path).map_err(|e| DataError::Io {
+        let bytes = std::fs::read(path).map_err(|e| DataError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Self::from_reader(f, path.display().to_string())
+        Self::from_bytes(&bytes, path.display().to_string())
     }
 
     /// Reads CSV text from any reader; `source` names it in errors.
@@ -169,12 +169,19 @@ impl Table {
             path: source.clone(),
             message: e.to_string(),
         })?;
-        let mut index = LineIndex::new(&bytes);
+        Self::from_bytes(&bytes, source)
+    }
+
+    /// Reads CSV text already in memory; `source` names it in errors. Not
+    /// generic, so the parser is compiled once, in this crate, rather than
+    /// in every crate that reads a table.
+    pub fn from_bytes(bytes: &[u8], source: String) -> Result<Self, DataError> {
+        let mut index = LineIndex::new(bytes);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(bytes.as_slice());
+            .from_reader(bytes);
         let header = rdr.headers().map_err(|e| csv_error(&source, e, None, &mut index))?;
         let header_line = header.position().map_or(1, |p| index.line_of(p));
         let headers: Vec<String> = header.iter().map(str::to_string).collect();

@@ -282,12 +282,18 @@ impl Catalogue {
     /// Loads and validates a catalogue file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        Self::parse(&crate::error::read_file(path)?, path)
+        Self::parse_at(&crate::error::read_file(path)?, path)
     }
 
     /// Parses catalogue TOML; `path` is used only in error messages.
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
+        Self::parse_at(text, path.as_ref())
+    }
+
+    /// [`Self::parse`] without the generic path argument, so that its body
+    /// (and the TOML deserializer it instantiates) is compiled once, in
+    /// this crate, rather than in every crate that loads a catalogue.
+    fn parse_at(text: &str, path: &Path) -> Result<Self> {
         let raw: RawCatalogue = crate::error::from_toml(text, path)?;
         let mut objects = BTreeMap::new();
         for (name, o) in raw.objects {

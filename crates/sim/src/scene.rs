@@ -496,12 +496,18 @@ impl Scene {
     /// Loads and validates a scene file and the catalogue it names.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        Self::parse(&crate::error::read_file(path)?, path)
+        Self::parse_at(&crate::error::read_file(path)?, path)
     }
 
     /// Parses scene TOML; relative paths are resolved against `path`'s folder.
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
+        Self::parse_at(text, path.as_ref())
+    }
+
+    /// [`Self::parse`] without the generic path argument, so that its body
+    /// (and the TOML deserializer it instantiates) is compiled once, in
+    /// this crate, rather than in every crate that loads a scene.
+    fn parse_at(text: &str, path: &Path) -> Result<Self> {
         let raw: RawScene = crate::error::from_toml(text, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let catalogue = Catalogue::load(dir.join(&raw.catalogue))?;
