@@ -48,7 +48,7 @@ pub struct ExportArgs {
     /// The campaign folder (or its campaign.jsonl).
     #[arg(long, default_value = "out/campaign")]
     pub out: PathBuf,
-    /// The CSV file to write [default: <campaign folder>/dataset.csv].
+    /// The CSV file to write [default: dataset.csv in the campaign folder].
     #[arg(long)]
     pub to: Option<PathBuf>,
 }
@@ -134,7 +134,7 @@ pub struct RunArgs {
     /// Worker threads for simulation and perception [default: one per core]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Keep every trial's frames as a trial folder under <out>/trials/.
+    /// Keep every trial's frames as a trial folder under OUT/trials/ (OUT is --out).
     #[arg(long)]
     pub keep_frames: bool,
     /// Run shard i of n (trials t with t mod n = i), observing only; join the shards with `campaign merge`.

@@ -77,7 +77,7 @@ pub struct ReproduceArgs {
     pub learners: Option<String>,
     /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ: `as-printed`
     /// (Eqs. 4.44–4.45 as the thesis prints them) or `relevance-weighted`
-    /// (Λ(x − w), as in Hammer & Villmann's GRLVQ, the thesis's [69]).
+    /// (Λ(x − w), as in Hammer & Villmann's GRLVQ, the thesis's ref. 69).
     /// Plain GLVQ is the same under both. For synthetic, also SSGLVQ with
     /// GRLVQ or FC2.
     #[arg(long, default_value = "as-printed", value_parser = parse_glvq_gradient)]
@@ -89,7 +89,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub quiet: bool,
     /// For katana and kuka: the campaign folder to evaluate [default:
-    /// <out>/campaign, where the scene's default campaign is run first if
+    /// OUT/campaign (OUT is --out), where the scene's default campaign is run first if
     /// it holds none].
     #[arg(long)]
     pub campaign: Option<PathBuf>,

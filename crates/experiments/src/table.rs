@@ -365,7 +365,7 @@ impl Table {
 
     /// The selected columns as numbers, one row per table row. Missing
     /// values (NaN) are empty cells, `?`, and `NA`, `NaN` or `-nan` in any
-    /// case (see [`is_missing`]); an explicit infinity is an error.
+    /// case; an explicit infinity is an error.
     pub fn numeric(&self, columns: &[usize]) -> Result<Vec<Vec<f64>>, DataError> {
         self.rows
             .iter()

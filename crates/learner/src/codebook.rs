@@ -340,7 +340,7 @@ impl Codebook {
     /// `w^j ← w^j + rate · Λ (x − w^j)` with `Λ = diag(λ)`: a prototype step
     /// scaled in every dimension by that dimension's relevance, as in the
     /// gradient of the relevance-weighted GLVQ cost (GRLVQ, Hammer &
-    /// Villmann 2002 — the thesis's [69]). For the Euclidean metric
+    /// Villmann 2002 — the thesis's \[69\]). For the Euclidean metric
     /// (`λ = 1`) it is [`Self::move_towards`]. Missing features (NaN) of `x`
     /// leave their components untouched.
     ///

@@ -37,7 +37,7 @@ pub fn glvq_mu(d_j: f64, d_k: f64) -> f64 {
 /// "the prototype updates in Equation (4.44) and Equation (4.45) are thus
 /// accompanied by" the weight update of Eqs. 5.2–5.3 (Sec. 5.1.2):
 /// [`Self::AsPrinted`], the default. The GRLVQ paper it takes Eqs. 5.2–5.3
-/// from (Hammer & Villmann 2002, its [69]) derives both updates from one
+/// from (Hammer & Villmann 2002, its \[69\]) derives both updates from one
 /// relevance-weighted cost, whose gradient with respect to a prototype is
 /// `Λ (x − w)`, `Λ = diag(λ)`: [`Self::RelevanceWeighted`]. With `Σλ = 1`
 /// (Sec. 5.1.1) the distances are about `1/n` of the Euclidean ones and the
@@ -55,7 +55,7 @@ pub enum GlvqGradient {
     /// Eqs. 4.44–4.45 as printed: `w^j += α f' d_k/(d_j + d_k)² (x − w^j)`.
     #[default]
     AsPrinted,
-    /// The gradient of the relevance-weighted GLVQ cost ([69]):
+    /// The gradient of the relevance-weighted GLVQ cost (\[69\]):
     /// `w^j += α f' d_k/(d_j + d_k)² Λ (x − w^j)`.
     RelevanceWeighted,
 }
