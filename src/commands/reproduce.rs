@@ -77,7 +77,7 @@ pub struct ReproduceArgs {
     pub learners: Option<String>,
     /// The prototype step of GRLVQ, FC1GLVQ and FC2GLVQ:
     /// `relevance-weighted` (Λ(x − w), as in Hammer & Villmann's GRLVQ, the
-    /// thesis's [69], and the author's code) or `as-printed` (Eqs.
+    /// thesis's ref. 69, and the author's code) or `as-printed` (Eqs.
     /// 4.44–4.45 as the thesis prints them). Plain GLVQ is the same under
     /// both. For synthetic, also SSGLVQ with GRLVQ or FC2.
     #[arg(long, default_value = "relevance-weighted", value_parser = parse_glvq_gradient)]
@@ -97,7 +97,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub quiet: bool,
     /// For katana and kuka: the campaign folder to evaluate [default:
-    /// <out>/campaign, where the scene's default campaign is run first if
+    /// OUT/campaign (OUT is --out), where the scene's default campaign is run first if
     /// it holds none].
     #[arg(long)]
     pub campaign: Option<PathBuf>,
