@@ -76,7 +76,7 @@ pub mod ss_glvq_factors {
     /// The distance factors of Eqs. 4.51–4.52 as printed:
     /// `d_k (φ_j + φ_k + 1) / (d_j + d_k)²` for `w^j` and
     /// `d_j (φ_j + φ_k + 1) / (d_j + d_k)²` for `w^k`. They are `∂g/∂d_j` and
-    /// `−∂g/∂d_k` of [`g`] only where `d_j ≥ d_k` ([`SsGlvqFactor::AsPrinted`]).
+    /// `−∂g/∂d_k` of [`g`] only where `d_j ≥ d_k` ([`super::SsGlvqFactor::AsPrinted`]).
     #[inline]
     pub fn rates(dj: f64, dk: f64, phi_j: f64, phi_k: f64) -> (f64, f64) {
         let c = (phi_j + phi_k + 1.0) / ((dj + dk) * (dj + dk));
@@ -94,7 +94,7 @@ pub mod ss_glvq_factors {
     /// each times `d_k / (d_j + d_k)²` for `w^j` and `d_j / (d_j + d_k)²` for
     /// `w^k`, because `∂(D/(d_j + d_k))/∂d_j = 2d_k/(d_j + d_k)²` (the 2
     /// cancels the ½). At `d_j = d_k`, where `g` has a kink, the first case
-    /// is used ([`SsGlvqFactor::Gradient`]).
+    /// is used ([`super::SsGlvqFactor::Gradient`]).
     #[inline]
     pub fn gradient_rates(dj: f64, dk: f64, phi_j: f64, phi_k: f64) -> (f64, f64) {
         let factor = if dj >= dk {
