@@ -90,27 +90,6 @@ impl ViewData {
 }
 
 impl DataArgs {
-    /// The id column carried through to `predict`'s CSV: `column` when
-    /// given, else a column named `trial` when the file has one (a campaign
-    /// export's), else none. Generated data has none.
-    pub fn ids(&self, column: Option<&str>) -> Result<Option<(String, Vec<String>)>, CliError> {
-        let Some(path) = &self.data else {
-            return match column {
-                Some(_) => Err(CliError::Usage("--id selects a column of --data FILE.csv".into())),
-                None => Ok(None),
-            };
-        };
-        let table = Table::read(path)?;
-        let c = match column {
-            Some(name) => table.column(name)?,
-            None => match table.headers().iter().position(|h| h == "trial") {
-                Some(c) => c,
-                None => return Ok(None),
-            },
-        };
-        Ok(Some((table.headers()[c].clone(), table.text(c))))
-    }
-
     /// Loads the views; `need_output` is false for prediction, where the
     /// output view is read only to score against --label. `default_input`
     /// and `default_output` name the columns when --input or --output is
@@ -124,15 +103,50 @@ impl DataArgs {
         default_input: &[String],
         default_output: &[String],
     ) -> Result<ViewData, CliError> {
+        self.read(seed, need_output, default_input, default_output, None)
+            .map(|(data, _)| data)
+    }
+
+    /// [`Self::load`] and, from the same read of the file, the id column
+    /// carried through to `predict`'s CSV: `id` when given, else a column
+    /// named `trial` when the file has one (a campaign export's), else none.
+    /// Generated data has none.
+    pub fn load_with_ids(
+        &self,
+        seed: u64,
+        default_input: &[String],
+        default_output: &[String],
+        id: Option<&str>,
+    ) -> Result<(ViewData, Option<Ids>), CliError> {
+        self.read(seed, false, default_input, default_output, Some(id))
+    }
+
+    fn read(
+        &self,
+        seed: u64,
+        need_output: bool,
+        default_input: &[String],
+        default_output: &[String],
+        ids: Option<Option<&str>>,
+    ) -> Result<(ViewData, Option<Ids>), CliError> {
         let Some(path) = &self.data else {
             if self.input.is_some() || self.output.is_some() || self.label.is_some() {
                 return Err(CliError::Usage(
                     "--input, --output and --label select columns of --data FILE.csv".into(),
                 ));
             }
-            return Ok(generated(seed));
+            if let Some(Some(_)) = ids {
+                return Err(CliError::Usage("--id selects a column of --data FILE.csv".into()));
+            }
+            return Ok((generated(seed), None));
         };
         let table = Table::read(path)?;
+        let id_col = match ids {
+            Some(Some(name)) => Some(table.column(name)?),
+            Some(None) => table.headers().iter().position(|h| h == "trial"),
+            None => None,
+        };
+        let ids = id_col.map(|c| (table.headers()[c].clone(), table.text(c)));
         let in_cols = match (&self.input, default_input.is_empty()) {
             (Some(s), _) => table.columns(&ColumnSelection(s.clone()))?,
             (None, false) => model_columns(&table, default_input, "input")?,
@@ -165,7 +179,7 @@ impl DataArgs {
             }
             None => (None, Vec::new()),
         };
-        Ok(ViewData {
+        let data = ViewData {
             inputs: table.numeric(&in_cols)?,
             outputs: if out_cols.is_empty() {
                 Vec::new()
@@ -178,9 +192,13 @@ impl DataArgs {
             label_names,
             source: path.display().to_string(),
             lines: table.lines().to_vec(),
-        })
+        };
+        Ok((data, ids))
     }
 }
+
+/// An id column: its header name and its cells, one per data row.
+pub type Ids = (String, Vec<String>);
 
 #[cfg(test)]
 mod tests {
@@ -189,10 +207,14 @@ mod tests {
     fn args(path: &std::path::Path) -> DataArgs {
         DataArgs {
             data: Some(path.to_path_buf()),
-            input: None,
+            input: Some("x".into()),
             output: None,
             label: None,
         }
+    }
+
+    fn ids(a: &DataArgs, id: Option<&str>) -> Result<Option<Ids>, CliError> {
+        a.load_with_ids(0, &[], &[], id).map(|(_, ids)| ids)
     }
 
     #[test]
@@ -200,25 +222,25 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let with = dir.path().join("with.csv");
         std::fs::write(&with, "trial,x,y\n0007-book,1,2\n\"0008,can\",3,4\n").unwrap();
-        let (name, ids) = args(&with).ids(None).unwrap().unwrap();
+        let (name, ids_read) = ids(&args(&with), None).unwrap().unwrap();
         assert_eq!(
-            (name.as_str(), ids),
+            (name.as_str(), ids_read),
             ("trial", vec!["0007-book".to_string(), "0008,can".to_string()])
         );
-        let (name, ids) = args(&with).ids(Some("y")).unwrap().unwrap();
-        assert_eq!((name.as_str(), ids), ("y", vec!["2".to_string(), "4".to_string()]));
-        let e = args(&with).ids(Some("nosuch")).unwrap_err().to_string();
+        let (name, ids_read) = ids(&args(&with), Some("y")).unwrap().unwrap();
+        assert_eq!((name.as_str(), ids_read), ("y", vec!["2".to_string(), "4".to_string()]));
+        let e = ids(&args(&with), Some("nosuch")).unwrap_err().to_string();
         assert!(e.contains("nosuch") && e.contains("with.csv"), "{e}");
         let without = dir.path().join("without.csv");
         std::fs::write(&without, "x,y\n1,2\n").unwrap();
-        assert!(args(&without).ids(None).unwrap().is_none());
+        assert!(ids(&args(&without), None).unwrap().is_none());
         let generated = DataArgs {
             data: None,
             input: None,
             output: None,
             label: None,
         };
-        assert!(generated.ids(None).unwrap().is_none());
-        assert!(generated.ids(Some("trial")).is_err());
+        assert!(ids(&generated, None).unwrap().is_none());
+        assert!(ids(&generated, Some("trial")).is_err());
     }
 }

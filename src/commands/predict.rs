@@ -46,7 +46,9 @@ pub fn run(a: PredictArgs) -> Result<(), CliError> {
 
 fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &PredictArgs) -> Result<(), CliError> {
     let (input, output) = (&learner.params().input, &learner.params().output);
-    let data = a.data.load(a.seed, false, &input.names, &output.names)?;
+    let (data, ids) = a
+        .data
+        .load_with_ids(a.seed, &input.names, &output.names, a.id.as_deref())?;
     // the views must have the model's number of features, before anything is written
     for (flag, rows, names, view) in [
         ("--input", &data.inputs, &data.input_names, input),
@@ -96,7 +98,6 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
         ));
     }
     let k = c.k_star();
-    let ids = a.data.ids(a.id.as_deref())?;
     let mut text = String::new();
     if let Some((name, _)) = &ids {
         text.push_str(&csv_field(name));

@@ -19,17 +19,7 @@ import pandas as pd
 from sklearn.cluster import KMeans
 from sklearn.metrics import calinski_harabasz_score, davies_bouldin_score, silhouette_score
 
-
-def columns(df, spec):
-    out = []
-    for item in spec.split(","):
-        if ".." in item:
-            a, b = item.split("..")
-            cols = list(df.columns)
-            out += cols[cols.index(a) : cols.index(b) + 1]
-        else:
-            out.append(item)
-    return out
+from effect_separability import columns  # the same column ranges (`E1a..E3d`)
 
 
 def main():

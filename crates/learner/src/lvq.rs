@@ -436,6 +436,11 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
         let mut dists = std::mem::take(&mut self.scratch);
         self.codebook.distances_into(x, &mut dists);
         let alpha = self.params.alpha.at(self.step);
+        // The GLVQ reading this learner runs (unused by LVQ1).
+        let sigmoid = match self.params.rule {
+            LvqRule::Glvq { sigmoid, .. } => sigmoid.resolve(self.relevance.adapts()),
+            LvqRule::Lvq1 => GlvqSigmoid::Constant,
+        };
         let event = match self.params.rule {
             LvqRule::Lvq1 => {
                 let winner = argmin(&dists, |_| true).expect("codebook is never empty");
@@ -444,8 +449,7 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                     correct: self.labels[winner] == y,
                 }
             }
-            LvqRule::Glvq { steepness, sigmoid, .. } => {
-                let sigmoid = sigmoid.resolve(self.relevance.adapts());
+            LvqRule::Glvq { steepness, .. } => {
                 let j = argmin(&dists, |i| self.labels[i] == y);
                 let k = argmin(&dists, |i| self.labels[i] != y);
                 match (j, k) {
@@ -507,10 +511,6 @@ impl<R: RelevanceRule> SupervisedLvq<R> {
                 d_incorrect: dk,
                 dfdg,
             } => {
-                let sigmoid = match self.params.rule {
-                    LvqRule::Glvq { sigmoid, .. } => sigmoid.resolve(self.relevance.adapts()),
-                    LvqRule::Lvq1 => GlvqSigmoid::Constant,
-                };
                 let denom = sigmoid.denominator(dj, dk);
                 if denom > 0.0 {
                     // Eq. 4.44; Eq. 4.45 with the sign Appendix A derives (w^k repelled).
