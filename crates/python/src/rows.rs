@@ -66,7 +66,8 @@ impl<'py> Matrix<'py> {
     pub(crate) fn extract(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Self> {
         if let Ok(a) = obj.cast::<PyArray2<f64>>() {
             let ro = a.try_readonly().map_err(|e| value_error(format!("{what}: {e}")))?;
-            if ro.as_slice().is_ok() {
+            // `as_slice` also accepts Fortran order, whose memory is column-major.
+            if a.is_c_contiguous() && ro.as_slice().is_ok() {
                 return Ok(Matrix::Borrowed(ro));
             }
             let (rows, cols) = (ro.shape()[0], ro.shape()[1]);

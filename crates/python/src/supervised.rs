@@ -323,6 +323,7 @@ impl SupervisedCore {
                 xr.iter()
                     .enumerate()
                     .map(|(i, row)| {
+                        check_sample(row, i)?;
                         model
                             .predict(row)
                             .map(|c| c as i64)

@@ -212,7 +212,7 @@ class SelfSupervisedLearner(BaseEstimator):
         return est
 
     def __getstate__(self):
-        state = super().__getstate__()
+        state = dict(super().__getstate__())  # a copy: Python returns the live __dict__
         core = state.pop("_core", None)
         if core is not None:
             state["_core_json"] = core.to_json()

@@ -153,10 +153,18 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
                     remap = np.full(k, -1, dtype=np.int64)
                     remap[present] = np.arange(len(present))
                     mask = ok[yi]
-                    Wm, Lm = _afford.SupervisedCore.initial_prototypes(
-                        X[mask], remap[yi[mask]], len(present), ppc, "class_means", seed
-                    )
-                    Lm = present[Lm]
+                    if len(present) * ppc >= 2:
+                        Wm, Lm = _afford.SupervisedCore.initial_prototypes(
+                            X[mask], remap[yi[mask]], len(present), ppc, "class_means", seed
+                        )
+                        Lm = present[Lm]
+                    else:
+                        # one class, one prototype: its k-means is the class mean
+                        known = ~np.isnan(X[mask])
+                        sums = np.where(known, X[mask], 0.0).sum(axis=0, dtype=np.float64)
+                        counts_f = known.sum(axis=0)
+                        mean = np.where(counts_f > 0, sums / np.maximum(counts_f, 1), W_rand[L_rand == present[0]][0])
+                        Wm, Lm = mean[None, :], present.astype(np.int64)
                 for c in range(k):
                     if ok[c]:
                         parts_w.append(Wm[Lm == c])
@@ -195,7 +203,7 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
 
     # ------------------------------------------------------------- pickle
     def __getstate__(self):
-        state = super().__getstate__()
+        state = dict(super().__getstate__())  # a copy: Python returns the live __dict__
         core = state.pop("_core", None)
         if core is not None:
             state["_core_json"] = core.to_json()
