@@ -296,6 +296,22 @@ impl SupervisedCore {
         self.train(py, xr, &labels, 1, None)
     }
 
+    /// One online update with the single sample `x` (one row) of class index `y`.
+    fn partial_fit_one(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: usize) -> PyResult<()> {
+        let mx = Matrix::extract(x, "X")?;
+        let xr = mx.rows();
+        if xr.len() != 1 {
+            return Err(value_error(format!("expected one sample, got {} rows", xr.len())));
+        }
+        if y >= self.classes {
+            return Err(value_error(format!(
+                "y = {y}: not a class index in 0..{}",
+                self.classes
+            )));
+        }
+        self.train(py, xr, &[y], 1, None)
+    }
+
     /// `epochs` passes over `(x, y)`, the rows shuffled anew before every
     /// pass from `seed` (as `afford cv` orders its training samples).
     fn fit_epochs(

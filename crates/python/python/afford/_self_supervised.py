@@ -128,9 +128,10 @@ class SelfSupervisedLearner(BaseEstimator):
         """One online step (Algorithm 5) per pair ``(X[i], Y[i])``, in order.
         The first call on an unfitted learner builds it from this batch
         (fitted scaling ranges, planned length ``epochs × len(X)``)."""
-        core = getattr(self, "_core", None)
+        core = self.__dict__.get("_core")
         if core is not None:
-            if not (is_fast_array(X, self.n_features_in_) and is_fast_array(Y, self.n_output_features_)):
+            nin, nout = self._dims
+            if not (is_fast_array(X, nin) and is_fast_array(Y, nout)):
                 X, Y = self._views(X, Y)
             core.partial_fit(X, Y)
             return self
@@ -224,6 +225,7 @@ class SelfSupervisedLearner(BaseEstimator):
         super().__setstate__(state)
         if text is not None:
             self._core = _afford.SelfSupervisedCore.from_json(text, culling=bool(state.get("culling", False)))
+            self._publish()
 
     # --------------------------------------------------------- attributes
     # The fitted attributes are read from the model on access, so they
@@ -282,6 +284,7 @@ class SelfSupervisedLearner(BaseEstimator):
 
     def _publish(self):
         self._core.culling = bool(self.culling)
+        self._dims = self._core.dims_
 
     # ---------------------------------------------------------- internals
     def _fitted(self):

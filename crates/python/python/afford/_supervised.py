@@ -62,9 +62,12 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
             # Fast path for a fitted classifier: one sample or a batch as a
             # float ndarray goes straight to the core, which checks it.
             if is_fast_array(X, self.n_features_in_):
-                yi = self._encode(y)
-                core.partial_fit(X, yi)
-                self._publish()
+                if len(X) == 1 and type(y) is np.ndarray and y.shape == (1,):
+                    i = self._index.get(y[0])
+                    if i is not None:
+                        core.partial_fit_one(X, i)
+                        return self
+                core.partial_fit(X, self._encode(y))
                 return self
             X, y = validate_data(self, X, y, reset=False, **ARRAY_KW)
             if classes is not None and not np.array_equal(np.unique(classes), self.classes_):
@@ -72,7 +75,6 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
                     f"classes={list(classes)} differ from the classes of the first partial_fit {list(self.classes_)}"
                 )
             core.partial_fit(X, self._encode(y))
-            self._publish()
             return self
         if classes is None:
             raise ValueError("the first call to partial_fit must give classes= (every class the classifier will see)")
@@ -194,12 +196,32 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
         )
 
     def _publish(self):
-        """The fitted attributes, read from the core."""
-        core = self._core
-        self.prototypes_ = core.prototypes
-        self.prototype_labels_ = self.classes_[core.labels]
-        self.relevances_ = core.relevances
-        self.n_iter_ = core.step
+        """Done training a new core: the label index of the fast path."""
+        self._index = {c: i for i, c in enumerate(self.classes_.tolist())}
+
+    # The fitted attributes are read from the learner on access, so they
+    # follow it through every partial_fit at no cost to the training step.
+    def _fitted_core(self, name):
+        core = self.__dict__.get("_core")
+        if core is None:
+            raise AttributeError(f"{name}: the classifier is not fitted yet (call fit or partial_fit)")
+        return core
+
+    @property
+    def prototypes_(self):
+        return self._fitted_core("prototypes_").prototypes
+
+    @property
+    def prototype_labels_(self):
+        return self.classes_[self._fitted_core("prototype_labels_").labels]
+
+    @property
+    def relevances_(self):
+        return self._fitted_core("relevances_").relevances
+
+    @property
+    def n_iter_(self):
+        return self._fitted_core("n_iter_").step
 
     # ------------------------------------------------------------- pickle
     def __getstate__(self):
@@ -215,6 +237,7 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
         super().__setstate__(state)
         if text is not None:
             self._core = _afford.SupervisedCore.from_json(text)
+            self._publish()
 
     # --------------------------------------------------------------- tags
     def __sklearn_tags__(self):

@@ -20,6 +20,7 @@ except ImportError:  # older scikit-learn
     _FINITE = "force_all_finite"
 
 FLOATS = (np.float64, np.float32)
+_F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
 #: check_array's arguments for a view of samples: float64 or float32 kept as
 #: given (so a C-contiguous float64 array is read in place), NaN allowed as
 #: "missing", infinities rejected.
@@ -39,13 +40,11 @@ def is_fast_array(X, n_features):
     """Whether ``X`` can go straight to the native core: a 2-D float64 or
     float32 ndarray with ``n_features`` columns (the core rejects infinities
     and rows with no known feature itself)."""
-    return (
-        type(X) is np.ndarray
-        and X.ndim == 2
-        and X.shape[1] == n_features
-        and X.shape[0] > 0
-        and (X.dtype == np.float64 or X.dtype == np.float32)
-    )
+    if type(X) is not np.ndarray or X.ndim != 2:
+        return False
+    dt = X.dtype
+    # identity first: the native float dtypes are singletons (cheap to test)
+    return (dt is _F64 or dt is _F32 or dt == _F64 or dt == _F32) and X.shape[1] == n_features and X.shape[0] > 0
 
 
 def seed_of(random_state):
