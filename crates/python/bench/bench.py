@@ -57,6 +57,7 @@ def untrained(learner, X, Y, planned, switch, fixed_output_metric=False):
         input_names=[f"x{i}" for i in range(1, X.shape[1] + 1)],
         output_names=[f"y{i}" for i in range(1, Y.shape[1] + 1)],
     )
+    est._publish()
     return est
 
 
@@ -101,13 +102,7 @@ def bench_partial_fit(quick):
         ("SSGLVQ", "SS-GLVQ phase", 1, 0.01),
     ):
         def make_fitted(learner=learner, epochs=epochs, switch=switch):
-            est = afford.SelfSupervisedLearner(learner=learner, epochs=epochs, switch=switch, seed=1)
-            est._core = _afford.SelfSupervisedCore(
-                Xs, Ys, learner=learner, rows=7, cols=7, lattice="hexagonal", switch=switch,
-                planned=epochs * n, beta=None, fixed_output_metric=False, output_every=n,
-                scaling="fitted", edge_votes="ignore", seed=1, culling=False,
-                input_names=[f"x{i}" for i in range(1, 14)], output_names=[f"y{i}" for i in range(1, 13)],
-            )
+            est = untrained(learner, Xs, Ys, planned=epochs * n, switch=switch)
             if switch < 0.5:  # into the second phase before timing
                 est._core.partial_fit(Xs[: n // 50], Ys[: n // 50])
             return est
