@@ -50,18 +50,18 @@ pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResul
     }
 }
 
+/// Inputs, outputs and labels of a dual-view data set.
+type DualView<'py> = (
+    Bound<'py, numpy::PyArray2<f64>>,
+    Bound<'py, numpy::PyArray2<f64>>,
+    Bound<'py, numpy::PyArray1<i64>>,
+);
+
 /// The three-class dual-view data of Sec. 7.2.1.1 (99 pairs of 13 + 13
 /// features) generated from `seed`, as `afford learn` generates it without
 /// `--data`: `(inputs, outputs, labels)`.
 #[pyfunction]
-fn three_class_dual_view<'py>(
-    py: Python<'py>,
-    seed: u64,
-) -> PyResult<(
-    Bound<'py, numpy::PyArray2<f64>>,
-    Bound<'py, numpy::PyArray2<f64>>,
-    Bound<'py, numpy::PyArray1<i64>>,
-)> {
+fn three_class_dual_view<'py>(py: Python<'py>, seed: u64) -> PyResult<DualView<'py>> {
     let d = afford_learner::synthetic::three_class_dual_view(seed);
     let x = rows::to_array2(py, &d.inputs)?;
     let y = rows::to_array2(py, &d.outputs)?;

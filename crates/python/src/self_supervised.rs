@@ -70,8 +70,10 @@ fn parse_learner(name: &str) -> PyResult<(LearnerKind, Relevance)> {
         })
 }
 
-/// A trained learner with its relevance rule's type, as saved.
+/// A trained learner with its relevance rule's type, as saved. One per
+/// estimator, so the variants' size difference costs nothing worth a box.
 #[derive(Clone)]
+#[allow(clippy::large_enum_variant)]
 enum Model {
     /// No training-time relevance (saved as `NoRelevance`, as the command line does).
     Plain(SelfSupervisedLearner<NoRelevance>),

@@ -28,8 +28,10 @@ const KINDS: [&str; 9] = [
     "LVQ1", "GLVQ", "RLVQ1", "GRLVQ", "FC1LVQ1", "FC2LVQ1", "FC1GLVQ", "FC2GLVQ", "SRNG",
 ];
 
-/// A supervised learner and its state.
+/// A supervised learner and its state. One per estimator, so the variants'
+/// size difference costs nothing worth a box.
 #[derive(Clone, Serialize, Deserialize)]
+#[allow(clippy::large_enum_variant)]
 enum Model {
     /// LVQ1 or GLVQ, with the relevance rule of its name.
     Lvq(SupervisedLvq<AnyRule>),
@@ -45,6 +47,9 @@ struct Saved {
     classes: usize,
     model: Model,
 }
+
+/// Prototypes (`M × n`) and their class indices.
+type Prototypes<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>);
 
 /// The `format` field of a saved supervised learner.
 const FORMAT: &str = "afford-supervised";
@@ -225,7 +230,7 @@ impl SupervisedCore {
         per_class: usize,
         init: &str,
         seed: u64,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>)> {
+    ) -> PyResult<Prototypes<'py>> {
         let mx = Matrix::extract(x, "X")?;
         let xr = mx.rows();
         let labels = class_indices(y, classes, "y")?;
