@@ -35,6 +35,7 @@ impl Owned {
                 (None, Some(c)) => Some(ImageRef::Rgb(c)),
                 _ => None,
             },
+            field_of_view: None,
         }
     }
 }

@@ -25,7 +25,7 @@ use crate::features3d::{object_features_b, object_features_c};
 use crate::graphcut::ImageRef;
 use crate::recording::{Recording, Stage, Video};
 use crate::segment::{segment, Frame, SegmentParams, Segmentation};
-use crate::shape2d::{shape2d, SHAPE2D_NAMES};
+use crate::shape2d::{shape2d, BinaryMask, SHAPE2D_NAMES};
 use crate::tracking::{
     resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
     ObjectPrior,
@@ -97,7 +97,7 @@ pub struct TrialPerception {
     pub effect_features: FeatureVector,
 }
 
-fn segment_still(still: &Still, params: &SegmentParams) -> Result<Segmentation> {
+fn segment_still(still: &Still, field_of_view: Option<&BinaryMask>, params: &SegmentParams) -> Result<Segmentation> {
     let depth = still
         .depth
         .as_ref()
@@ -113,6 +113,7 @@ fn segment_still(still: &Still, params: &SegmentParams) -> Result<Segmentation> 
             intrinsics: &still.camera.intrinsics,
             camera_to_table: &still.camera.camera_to_world,
             image,
+            field_of_view,
         },
         params,
     )
@@ -167,6 +168,10 @@ pub fn perceive_trial(folder: &TrialFolder, params: &PerceiveParams) -> Result<T
 /// Images of cameras with lens distortion are first remapped to their ideal
 /// pinhole ([`crate::undistort::undistort_recording`]).
 pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<TrialPerception> {
+    // The depth camera's field of view, from its recorded (distorted) model.
+    let field_of_view = depth_camera(rec)
+        .ok()
+        .and_then(|s| crate::undistort::field_of_view(&s.camera));
     let undistorted;
     let rec = if crate::undistort::has_distortion(rec) {
         undistorted = crate::undistort::undistort_recording(rec);
@@ -184,7 +189,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         Rig::Katana => params.katana_segmentation,
         Rig::Kuka => params.kuka_segmentation,
     };
-    let before = segment_still(still, &seg_params)?;
+    let before = segment_still(still, field_of_view.as_ref(), &seg_params)?;
     let Some(Video {
         camera: video_cam,
         frames,
@@ -255,7 +260,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         }
         Rig::Kuka => {
             let after_still = rec.still(Stage::After, &still.camera.name)?;
-            let after = segment_still(after_still, &seg_params)?;
+            let after = segment_still(after_still, field_of_view.as_ref(), &seg_params)?;
             let depths = frames
                 .iter()
                 .map(|f| {

@@ -72,6 +72,12 @@ pub struct Frame<'a> {
     /// The image `X_I` registered to the depth (same size): the Bumblebee's
     /// greyscale intensity or the Kinect's RGB. Needed by [`Mode::GraphCut`].
     pub image: Option<ImageRef<'a>>,
+    /// The pixels the sensor saw, when the frames were remapped from a
+    /// distorted lens ([`crate::undistort::field_of_view`]): a region next to
+    /// a pixel outside it reaches the border of the *recorded* image, which
+    /// [`SegmentParams::border_margin`] is about. `None`: every pixel (the
+    /// image's own border is the sensor's).
+    pub field_of_view: Option<&'a BinaryMask>,
 }
 
 /// Which pipeline [`segment`] runs (Sec. 6.2.1.1).
@@ -294,6 +300,42 @@ fn fit_table(points: &[[f32; 3]], params: &SegmentParams) -> Result<Plane> {
 
 /// Regions of the candidate points connected on the pixel grid (8-neighbours
 /// closer than `link` in 3-D). Returns a region id per candidate.
+/// The pixels within `margin` (L∞) of a pixel outside `fov`.
+fn outside_field_of_view(fov: &BinaryMask, margin: u32, width: u32, height: u32) -> Result<Vec<bool>> {
+    let (w, h) = (width as usize, height as usize);
+    if (fov.width, fov.height) != (width, height) || fov.data.len() != w * h {
+        return Err(PerceptionError::InvalidInput(format!(
+            "segmentation: `field_of_view` is {}×{} with {} values, the depth camera {w}×{h}",
+            fov.width,
+            fov.height,
+            fov.data.len()
+        )));
+    }
+    let m = margin as usize;
+    // Separable L∞ dilation of the outside: rows, then columns.
+    let mut rows = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if !fov.data[y * w + x] {
+                for xx in x.saturating_sub(m)..(x + m + 1).min(w) {
+                    rows[y * w + xx] = true;
+                }
+            }
+        }
+    }
+    let mut out = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if rows[y * w + x] {
+                for yy in y.saturating_sub(m)..(y + m + 1).min(h) {
+                    out[yy * w + x] = true;
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32) -> (Vec<u32>, usize) {
     let (wu, hu) = (w as usize, h as usize);
     let mut at = vec![u32::MAX; wu * hu];
@@ -381,7 +423,7 @@ fn to_gray(mask: &BinaryMask) -> GrayImage {
 ///     }
 /// }
 /// let depth = DepthImage::new(w, h, depth)?;
-/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)) };
+/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)), field_of_view: None };
 /// let seg = segment(&frame, &SegmentParams::katana())?;
 /// assert_eq!(seg.mask.data.iter().filter(|&&m| m).count(), box_px);
 /// assert!(seg.plane.normal[2] > 0.9999);
@@ -434,6 +476,11 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
     let (region, n_regions) = grid_regions(&cloud, &cand, w, h, params.link_distance);
     let mut size = vec![0usize; n_regions];
     let mut at_border = vec![false; n_regions];
+    let outside = params
+        .border_margin
+        .zip(frame.field_of_view)
+        .map(|(m, fov)| outside_field_of_view(fov, m, w, h))
+        .transpose()?;
     for (c, &i) in cand.iter().enumerate() {
         let r = region[c] as usize;
         size[r] += 1;
@@ -441,6 +488,11 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
             let [u, v] = cloud.pixels[i];
             if u < m || v < m || u + m >= w || v + m >= h {
                 at_border[r] = true;
+            }
+            if let Some(out) = &outside {
+                if out[(v * w + u) as usize] {
+                    at_border[r] = true;
+                }
             }
         }
     }
@@ -651,6 +703,93 @@ impl Roi {
 mod tests {
     use super::*;
 
+    /// An undistorted frame's blank margin is the recorded image's border:
+    /// a region reaching it (the arm entering the view) is not an object
+    /// hypothesis, although it stops short of the ideal image's border.
+    #[test]
+    fn regions_reaching_the_field_of_view_edge_are_rejected() {
+        let (w, h) = (160u32, 120u32);
+        let k = Intrinsics {
+            width: w,
+            height: h,
+            fx: 150.0,
+            fy: 150.0,
+            cx: 79.5,
+            cy: 59.5,
+        };
+        let cam = Rigid([
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 0.6],
+            [0.0, 0.0, 0.0, 1.0],
+        ]);
+        // The lens saw all but a 6-pixel blank margin (depth NaN there).
+        let seen = |u: u32, v: u32| u >= 6 && v >= 6 && u + 6 < w && v + 6 < h;
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        for v in 0..h {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                // A small box in the middle; a large "arm" from the left edge.
+                let object = (70..90).contains(&u) && (50..70).contains(&v);
+                let arm = (6..50).contains(&u) && (30..90).contains(&v);
+                if object || arm {
+                    depth[i] = 0.5;
+                    grey.put_pixel(u, v, image::Luma([if object { 200 } else { 30 }]));
+                }
+                if !seen(u, v) {
+                    depth[i] = f32::NAN;
+                    grey.put_pixel(u, v, image::Luma([0]));
+                }
+            }
+        }
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let fov = BinaryMask {
+            width: w,
+            height: h,
+            data: (0..h).flat_map(|v| (0..w).map(move |u| seen(u, v))).collect(),
+        };
+        let frame = |field_of_view| Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view,
+        };
+        let p = SegmentParams {
+            mean_shift: MeanShiftParams {
+                bandwidth: 0.05,
+                ..Default::default()
+            },
+            ..SegmentParams::katana()
+        };
+        let centre_u = |s: &Segmentation| {
+            let (mut n, mut su) = (0usize, 0usize);
+            for (i, &m) in s.mask.data.iter().enumerate() {
+                if m {
+                    n += 1;
+                    su += i % w as usize;
+                }
+            }
+            su as f64 / n as f64
+        };
+        // Without the field of view the arm, the largest region, is taken.
+        let without = segment(&frame(None), &p).unwrap();
+        assert!(centre_u(&without) < 50.0, "{}", centre_u(&without));
+        let with = segment(&frame(Some(&fov)), &p).unwrap();
+        assert_eq!(with.rejected_regions, 1);
+        let u = centre_u(&with);
+        assert!((u - 79.5).abs() < 2.0, "object centre at u = {u}");
+        // A field of view of the wrong size is an error naming it.
+        let small = BinaryMask {
+            width: 2,
+            height: 2,
+            data: vec![true; 4],
+        };
+        let e = segment(&frame(Some(&small)), &p).unwrap_err().to_string();
+        assert!(e.contains("field_of_view"), "{e}");
+    }
+
     #[test]
     fn typed_errors_name_the_problem() {
         let k = Intrinsics {
@@ -667,6 +806,7 @@ mod tests {
             intrinsics: &k,
             camera_to_table: &Rigid::IDENTITY,
             image: None,
+            field_of_view: None,
         };
         // Graph cut without an image.
         let e = segment(&frame, &SegmentParams::katana()).unwrap_err();

@@ -22,6 +22,7 @@ use image::{GrayImage, RgbImage};
 
 use crate::cloud::{DepthImage, Intrinsics};
 use crate::recording::{RecordedFrame, Recording, Video};
+use crate::shape2d::BinaryMask;
 use crate::trial_folder::{Camera, Still};
 
 /// OpenCV's five distortion coefficients `[k1, k2, p1, p2, k3]`.
@@ -211,6 +212,25 @@ pub fn undistort_still(still: &Still) -> Still {
             }
         }),
     }
+}
+
+/// The pixels of the ideal (undistorted) image that the distorted camera
+/// saw: those whose source position in the recorded image lies inside it.
+/// The others are blank after [`undistort_still`] (depth NaN, colour black)
+/// and are not scene; a segmentation that rejects what reaches the image
+/// border must count them as border ([`crate::segment::Frame::field_of_view`]).
+/// `None` without distortion.
+pub fn field_of_view(camera: &Camera) -> Option<BinaryMask> {
+    let d = camera.distortion;
+    if d.is_zero() {
+        return None;
+    }
+    let map = Remap::new(&camera.intrinsics, &d);
+    Some(BinaryMask {
+        width: map.width,
+        height: map.height,
+        data: map.src.iter().map(|&(x, y)| map.taps(x, y).is_some()).collect(),
+    })
 }
 
 /// Whether any camera of the recording has lens distortion.

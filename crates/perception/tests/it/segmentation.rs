@@ -72,6 +72,7 @@ fn run(r: &Rendered, params: &SegmentParams) -> (afford_perception::Result<Segme
         intrinsics: &inp.k,
         camera_to_table: &inp.cam,
         image: Some(image),
+        field_of_view: None,
     };
     let m = r
         .pre
