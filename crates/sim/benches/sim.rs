@@ -7,6 +7,9 @@
 //! matching 640x480` (noisy greyscale pair and the matcher, on renders made
 //! beforehand) ≤ 40 ms.
 //!
+//! A KUKA trial on realistic sensors with 30 fps 320×240 video
+//! (`realistic_trial/kuka_push_with_video_320x240`) ≤ 1 s.
+//!
 //! `cargo bench -p afford-sim --bench sim`
 
 use std::path::PathBuf;
@@ -18,7 +21,7 @@ use afford_sim::physics::{Jittered, Rig};
 use afford_sim::render::RenderScene;
 use afford_sim::scene::{Scene, Sensors};
 use afford_sim::sensor::measure_depth;
-use afford_sim::stereo::stereo_depth;
+use afford_sim::stereo::{match_disparity, noisy_grey, stereo_depth, MatchParams};
 use afford_sim::trial::{simulate_trial, TrialRequest};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -40,6 +43,28 @@ fn kuka_render_scene(s: &Scene) -> RenderScene {
         Jittered::draw(s, o, 0),
     );
     RenderScene::from_rig(&rig, &s.lighting)
+}
+
+/// The matcher's parameters of a stereo camera, as `stereo_depth` makes them.
+fn match_params(cam: &Camera) -> MatchParams {
+    let afford_sim::scene::SensorModel::Stereo {
+        baseline,
+        disparity_step_px,
+        min_range,
+        max_range,
+        block_matching,
+        ..
+    } = &cam.sensor
+    else {
+        panic!("not a stereo camera")
+    };
+    MatchParams {
+        fb: cam.intrinsics.fx * baseline,
+        step: *disparity_step_px,
+        min_range: min_range.max(block_matching.search_range[0]),
+        max_range: max_range.min(block_matching.search_range[1]),
+        matching: block_matching.clone(),
+    }
 }
 
 fn rendering(c: &mut Criterion) {
@@ -78,6 +103,16 @@ fn realistic_depth(c: &mut Criterion) {
             kinect_depth(&cam, &buf.depth, Some(&a), 1, 0)
         })
     });
+    // Its parts: the depth render, the IR albedo and the Kinect model.
+    let buf = rs.render(&cam, false);
+    let a = ir_albedo(&rs, &cam, &buf);
+    g.bench_function("kinect parts/render 640x480", |b| b.iter(|| rs.render(&cam, false)));
+    g.bench_function("kinect parts/ir_albedo 640x480", |b| {
+        b.iter(|| ir_albedo(&rs, &cam, &buf))
+    });
+    g.bench_function("kinect parts/model 640x480", |b| {
+        b.iter(|| kinect_depth(&cam, &buf.depth, Some(&a), 1, 0))
+    });
     let ks = scene("katana");
     let mut rig = Rig::new(&ks).expect("rig");
     let o = ks.object("pepsi_can").expect("object");
@@ -95,6 +130,39 @@ fn realistic_depth(c: &mut Criterion) {
     let (l, r) = (l.rgb.expect("colour"), r.rgb.expect("colour"));
     g.bench_function("stereo block matching 640x480", |b| {
         b.iter(|| stereo_depth(&bb, &l, &r, 1, 0))
+    });
+    // Its parts: the noisy greyscale pair and the matcher.
+    let sigma = 2.0;
+    let (gl, gr) = (noisy_grey(&l, 640, sigma, 1, 0, 1), noisy_grey(&r, 640, sigma, 1, 0, 2));
+    g.bench_function("stereo parts/noisy_grey pair 640x480", |b| {
+        b.iter(|| (noisy_grey(&l, 640, sigma, 1, 0, 1), noisy_grey(&r, 640, sigma, 1, 0, 2)))
+    });
+    let crate_params = match_params(&bb);
+    g.bench_function("stereo parts/matcher 640x480", |b| {
+        b.iter(|| match_disparity(&gl, &gr, 640, 480, &crate_params))
+    });
+    g.finish();
+    // A whole KUKA trial on realistic sensors with 30 fps 320×240 video
+    // (issue #14 target ≤ 1 s): every video frame is the Kinect's colour
+    // and realistic depth.
+    let mut g = c.benchmark_group("realistic_trial");
+    g.sample_size(10);
+    let mut real = s.clone();
+    real.sensors = Sensors::Realistic;
+    let req = TrialRequest {
+        object: "coffee_box".into(),
+        pose: Some("flat_perpendicular".into()),
+        push: Some("centre".into()),
+        seed: 1,
+    };
+    let opts = CaptureOptions {
+        video: true,
+        video_size: Some((320, 240)),
+        depth_before_after: false,
+        background: false,
+    };
+    g.bench_function("kuka_push_with_video_320x240", |b| {
+        b.iter(|| run_trial(&real, &req, &opts).expect("trial"))
     });
     g.finish();
 }

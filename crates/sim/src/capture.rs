@@ -636,6 +636,62 @@ mod tests {
 }
 
 #[cfg(test)]
+mod realistic_reference {
+    use super::ideal_reference::sensors_hash;
+    use super::*;
+    use crate::scene::tests::scene_path;
+
+    /// Hashes of a realistic-sensor trial: the stills (background, before,
+    /// after: full-resolution stereo or Kinect depth, noisy images) and the
+    /// 160×120 video.
+    pub(crate) fn realistic_trial_hashes(scene: &str, object: &str) -> [u64; 2] {
+        let mut s = Scene::load(scene_path(scene)).unwrap();
+        s.sensors = crate::scene::Sensors::Realistic;
+        let req = TrialRequest {
+            object: object.into(),
+            pose: None,
+            push: None,
+            seed: 2,
+        };
+        let opts = CaptureOptions {
+            video: true,
+            video_size: Some((160, 120)),
+            depth_before_after: true,
+            background: true,
+        };
+        let t = run_trial(&s, &req, &opts).unwrap();
+        let stills: Vec<&Frames> = t
+            .sensors
+            .background
+            .iter()
+            .chain(&t.sensors.before)
+            .chain(&t.sensors.after)
+            .collect();
+        let video: Vec<&Frames> = t.sensors.video.iter().collect();
+        [sensors_hash(&stills), sensors_hash(&video)]
+    }
+
+    /// The realistic sensor models (block matching, the Kinect model, shadow
+    /// rays and highlights, lens distortion, image noise) give the same bytes
+    /// as the implementation the hashes were taken from (before the models'
+    /// speed-ups): any change of their output must be deliberate.
+    #[test]
+    fn realistic_sensors_are_bit_identical_to_the_reference_renders() {
+        let got: Vec<(&str, &str, [u64; 2])> = REALISTIC_REFERENCE
+            .iter()
+            .map(|&(scene, object, _)| (scene, object, realistic_trial_hashes(scene, object)))
+            .collect();
+        assert_eq!(got, REALISTIC_REFERENCE.to_vec(), "hashes as {got:x?}");
+    }
+}
+
+#[cfg(test)]
+const REALISTIC_REFERENCE: [(&str, &str, [u64; 2]); 2] = [
+    ("katana", "pepsi_can", [0x1f34_7904_e77e_e808, 0xf7f8_dcba_cdad_b1fd]),
+    ("kuka", "coffee_box", [0xffa2_4645_37f5_e0ab, 0xf493_6d54_cfe2_c41a]),
+];
+
+#[cfg(test)]
 mod ideal_reference {
     use super::*;
     use crate::scene::tests::scene_path;
