@@ -12,7 +12,9 @@
 //! 1. cost = sum of absolute differences (SAD) over a `block_size²` window,
 //!    for every integer disparity between `f·b/far` and `f·b/near`
 //!    ([`BlockMatching::search_range`] within the camera's range),
-//!    aggregated with running column sums and shifted row sums;
+//!    aggregated with running column sums (one window row in, one out) and
+//!    a running sum along the row (one column in, one out), so a pixel's
+//!    cost per disparity does not grow with the window;
 //! 2. winner-take-all; no match when the window's intensity standard
 //!    deviation is below [`BlockMatching::texture_threshold`] (textureless
 //!    patches), when a disparity more than one step from the best costs less
@@ -163,6 +165,19 @@ pub fn noisy_grey(rgb: &[u8], width: usize, sigma: f32, seed: u64, frame: u64, s
 /// matching `left` against `right` (row-major 8-bit, `width × height`);
 /// `NaN` where no match is accepted.
 pub fn match_disparity(left: &[u8], right: &[u8], width: usize, height: usize, p: &MatchParams) -> Vec<f32> {
+    match_disparity_with(left, right, width, height, p, true)
+}
+
+/// [`match_disparity`], with the AVX2 kernels if `simd` and the CPU has
+/// them, else the plain ones.
+fn match_disparity_with(
+    left: &[u8],
+    right: &[u8],
+    width: usize,
+    height: usize,
+    p: &MatchParams,
+    simd: bool,
+) -> Vec<f32> {
     let (w, h) = (width, height);
     let mut out = vec![f32::NAN; w * h];
     let bm = &p.matching;
@@ -203,7 +218,16 @@ pub fn match_disparity(left: &[u8], right: &[u8], width: usize, height: usize, p
     };
     let rows: Vec<usize> = (r..h - r).collect();
     let bands: Vec<&[usize]> = rows.chunks(BAND_ROWS).collect();
-    let results: Vec<Vec<f32>> = bands.par_iter().map(|band| match_band(&ctx, band)).collect();
+    let results: Vec<Vec<f32>> = bands
+        .par_iter()
+        .map(|band| {
+            if simd {
+                match_band(&ctx, band)
+            } else {
+                match_band_impl::<false>(&ctx, band)
+            }
+        })
+        .collect();
     for (band, res) in bands.iter().zip(results) {
         let v0 = band[0];
         out[v0 * w..(v0 + band.len()) * w].copy_from_slice(&res);
@@ -240,8 +264,8 @@ impl Ctx<'_> {
     }
 }
 
-/// One band of rows, with AVX2 code generation where the CPU has it (the
-/// integer and floating-point operations are the same, so is the result).
+/// One band of rows, with AVX2 kernels where the CPU has them (integer
+/// operations on the same values, so the result is the same).
 fn match_band(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
     #[cfg(target_arch = "x86_64")]
     {
@@ -250,18 +274,35 @@ fn match_band(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
             return unsafe { match_band_avx2(c, band) };
         }
     }
-    match_band_impl(c, band)
+    match_band_impl::<false>(c, band)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn match_band_avx2(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
-    match_band_impl(c, band)
+    match_band_impl::<true>(c, band)
 }
 
+/// Lanes of the matcher's kernels (16 × u16: one AVX2 register).
+const LANES: usize = 16;
+
+/// The matcher over one band of rows.
+///
+/// Column sums are kept per column for all disparities side by side
+/// (`colsum[x·ndp + di]`, `ndp` = the disparity count rounded up to
+/// [`LANES`]): the SAD of column x over the window's rows between left x and
+/// right x − d. The sweep along a row updates column x's sums for the new
+/// window row and keeps the running horizontal window sum of every
+/// disparity (add column x, subtract column x − 2r − 1), so the cost of each
+/// pixel and disparity costs two additions, whatever the window size. Entries
+/// with x < d (the right pixel outside the image) are computed from zero
+/// padding and never read as costs: they are added to and subtracted from
+/// the running sums alike, and all sums are exact in wrapping u16 arithmetic
+/// (a cost is at most 15²·255 < 2¹⁶). The right image's winner-take-all is
+/// kept per right column along the sweep; the checks and the sub-pixel fit
+/// follow once the row is done.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // columns index several per-column arrays at once
-fn match_band_impl(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
+fn match_band_impl<const SIMD: bool>(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
     let Ctx {
         left,
         right,
@@ -273,97 +314,135 @@ fn match_band_impl(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
         step,
         ..
     } = *c;
+    let ndp = nd.div_ceil(LANES) * LANES;
     let mut res = vec![f32::NAN; band.len() * w];
-    let mut colsum = vec![0u16; nd * w];
-    let mut cost = vec![u16::MAX; nd * w];
+    let mut colsum = vec![0u16; w * ndp];
+    // The running window costs of the sweep, one per disparity.
+    let mut cost = vec![0u16; ndp];
+    // The right image's winner-take-all, indexed by `w − 1 − k` for right
+    // column k, so that one left column's disparities are contiguous.
+    let mut rbest = vec![u16::MAX; w + ndp];
+    let mut rbestd = vec![0u16; w + ndp];
+    // Per left column of the row: best cost, its disparity index, the best
+    // cost more than one step away, and the costs beside the best.
     let mut best = vec![u16::MAX; w];
     let mut bestd = vec![0u16; w];
-    let mut rbest = vec![u16::MAX; w];
-    let mut rbestd = vec![0u16; w];
     let mut second = vec![u16::MAX; w];
-    // Column sums for the band's first row.
+    let mut beside = vec![(u16::MAX, u16::MAX); w];
+    // Right rows reversed and zero-padded: right(x − dmin − di) =
+    // rev[w − 1 − x + dmin + di].
+    let mut rev_add = vec![0u8; w + ndp];
+    let mut rev_sub = vec![0u8; w + ndp];
+    let reverse = |dst: &mut [u8], row: usize| {
+        for (o, &x) in dst.iter_mut().zip(right[row * w..(row + 1) * w].iter().rev()) {
+            *o = x;
+        }
+    };
+    let unique = bm.uniqueness_ratio > 0.0;
     let v0 = band[0];
-    for vv in v0 - r..=v0 + r {
-        add_row(&mut colsum, left, right, w, vv, dmin, nd, None);
+    // Column sums of the band's first window but its last row (which the
+    // first row's sweep adds).
+    for vv in v0 - r..v0 + r {
+        reverse(&mut rev_add, vv);
+        let la = &left[vv * w..(vv + 1) * w];
+        for x in dmin..w {
+            let s0 = w - 1 - x + dmin;
+            let cs = &mut colsum[x * ndp..(x + 1) * ndp];
+            for (cs, &q) in cs.iter_mut().zip(&rev_add[s0..s0 + ndp]) {
+                *cs = cs.wrapping_add(u16::from(la[x].abs_diff(q)));
+            }
+        }
     }
     for (bi, &v) in band.iter().enumerate() {
-        if bi > 0 {
-            add_row(&mut colsum, left, right, w, v + r, dmin, nd, Some(v - r - 1));
+        let (add, sub) = (v + r, (bi > 0).then(|| v - r - 1));
+        reverse(&mut rev_add, add);
+        if let Some(s) = sub {
+            reverse(&mut rev_sub, s);
         }
-        best.fill(u16::MAX);
+        let la = &left[add * w..(add + 1) * w];
+        let ls = sub.map(|s| &left[s * w..(s + 1) * w]);
         rbest.fill(u16::MAX);
-        second.fill(u16::MAX);
-        for di in 0..nd {
-            let d = dmin + di;
-            let lo = d + r;
-            let hi = w - r;
-            let cs = &colsum[di * w..(di + 1) * w];
-            let c = &mut cost[di * w..(di + 1) * w];
-            if lo >= hi {
-                c.fill(u16::MAX);
+        cost.fill(0);
+        for x in dmin..w {
+            let s0 = w - 1 - x + dmin;
+            let (head, tail) = colsum.split_at_mut(x * ndp);
+            let cs = &mut tail[..ndp];
+            // Column x − 2r − 1 leaves the window (if it ever entered it).
+            let out = (x > 2 * r + dmin).then(|| {
+                let xo = x - 2 * r - 1;
+                &head[xo * ndp..(xo + 1) * ndp]
+            });
+            let ra = &rev_add[s0..s0 + ndp];
+            let sub_row = ls.map(|ls| (ls[x], &rev_sub[s0..s0 + ndp]));
+            if SIMD {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: SIMD is only set by `match_band_avx2`, called after
+                // the AVX2 check; all slices are `ndp` long.
+                unsafe {
+                    avx2::update(cs, &mut cost, la[x], ra, sub_row, out)
+                };
+            } else {
+                scalar::update(cs, &mut cost, la[x], ra, sub_row, out);
+            }
+            // The window of column u = x − r is complete; no disparity's
+            // window fits inside both images left of dmin + r.
+            if x < dmin + 2 * r {
                 continue;
             }
-            c[..lo].fill(u16::MAX);
-            c[hi..].fill(u16::MAX);
-            let out = &mut c[lo..hi];
-            out.copy_from_slice(&cs[lo - r..hi - r]);
-            for k in 1..=2 * r {
-                for (o, x) in out.iter_mut().zip(&cs[lo - r + k..hi - r + k]) {
-                    *o += *x;
+            let u = x - r;
+            // Disparities whose window lies inside both images: u − r ≥ d.
+            let nv = (u - r + 1 - dmin).min(nd);
+            // Right image: its pixel k = u − d, stored at w − 1 − k.
+            let j = w - 1 - u + dmin;
+            let (rb, rbd) = (&mut rbest[j..j + ndp], &mut rbestd[j..j + ndp]);
+            let (b, bd, sec) = if SIMD {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above.
+                unsafe {
+                    let (b, bd) = avx2::argmin_and_right_best(&cost, nv, rb, rbd);
+                    (b, bd, if unique { avx2::second(&cost, nv, bd) } else { u16::MAX })
                 }
-            }
-            let dd = di as u16;
-            for ((b, bd), &x) in best[lo..hi].iter_mut().zip(&mut bestd[lo..hi]).zip(out.iter()) {
-                let better = x < *b;
-                *b = if better { x } else { *b };
-                *bd = if better { dd } else { *bd };
-            }
-            // Right image: its pixel k = u − d.
-            for ((b, bd), &x) in rbest[lo - d..hi - d]
-                .iter_mut()
-                .zip(&mut rbestd[lo - d..hi - d])
-                .zip(out.iter())
-            {
-                let better = x < *b;
-                *b = if better { x } else { *b };
-                *bd = if better { dd } else { *bd };
-            }
-        }
-        if bm.uniqueness_ratio > 0.0 {
-            for di in 0..nd {
-                let c = &cost[di * w..(di + 1) * w];
-                let dd = di as u16;
-                for ((s, &bd), &x) in second.iter_mut().zip(&bestd).zip(c) {
-                    let far = bd.abs_diff(dd) > 1;
-                    *s = if far && x < *s { x } else { *s };
-                }
-            }
+                #[cfg(not(target_arch = "x86_64"))]
+                unreachable!()
+            } else {
+                let (b, bd) = scalar::argmin_and_right_best(&cost, nv, rb, rbd);
+                (
+                    b,
+                    bd,
+                    if unique {
+                        scalar::second(&cost, nv, bd)
+                    } else {
+                        u16::MAX
+                    },
+                )
+            };
+            best[u] = b;
+            bestd[u] = bd as u16;
+            second[u] = sec;
+            beside[u] = (
+                if bd >= 1 { cost[bd - 1] } else { u16::MAX },
+                if bd + 1 < nv { cost[bd + 1] } else { u16::MAX },
+            );
         }
         let row = &mut res[bi * w..(bi + 1) * w];
         for u in dmin + r..w - r {
             let b = best[u];
-            if b == u16::MAX {
-                continue;
-            }
             let bd = bestd[u] as usize;
             if bd == 0 || bd + 1 >= nd {
                 continue;
             }
-            if bm.uniqueness_ratio > 0.0
-                && second[u] != u16::MAX
-                && (second[u] as f32) < b as f32 * (1.0 + bm.uniqueness_ratio)
-            {
+            if unique && second[u] != u16::MAX && (second[u] as f32) < b as f32 * (1.0 + bm.uniqueness_ratio) {
                 continue;
             }
             let d = dmin + bd;
-            let k = u - d;
-            if rbest[k] == u16::MAX || (rbestd[k] as i64 - bd as i64).unsigned_abs() > bm.lr_max_diff_px as u64 {
+            let j = w - 1 - (u - d);
+            if rbest[j] == u16::MAX || (rbestd[j] as i64 - bd as i64).unsigned_abs() > bm.lr_max_diff_px as u64 {
                 continue;
             }
             if bm.texture_threshold > 0.0 && !c.textured(u, v) {
                 continue;
             }
-            let (c0, c2) = (cost[(bd - 1) * w + u], cost[(bd + 1) * w + u]);
+            let (c0, c2) = beside[u];
             if c0 == u16::MAX || c2 == u16::MAX {
                 continue;
             }
@@ -384,42 +463,189 @@ fn match_band_impl(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
     res
 }
 
-/// Adds the absolute differences of row `add` to every disparity's column
-/// sums and, if given, subtracts those of row `sub`. Column `u` of disparity
-/// `dmin + di` compares left `u` with right `u − d` (columns `u < d` stay 0).
-#[allow(clippy::too_many_arguments)]
-fn add_row(
-    colsum: &mut [u16],
-    left: &[u8],
-    right: &[u8],
-    w: usize,
-    add: usize,
-    dmin: usize,
-    nd: usize,
-    sub: Option<usize>,
-) {
-    let la = &left[add * w..(add + 1) * w];
-    let ra = &right[add * w..(add + 1) * w];
-    for di in 0..nd {
-        let d = dmin + di;
-        if d >= w {
-            break;
-        }
-        let cs = &mut colsum[di * w + d..(di + 1) * w];
-        match sub {
-            None => {
-                for ((c, &l), &r) in cs.iter_mut().zip(&la[d..]).zip(&ra[..w - d]) {
-                    *c += l.abs_diff(r) as u16;
-                }
+/// The matcher's kernels in plain Rust (the reference for [`avx2`]).
+mod scalar {
+    /// Column x's sums take the new window row (`l` against the reversed
+    /// right row `ra`) and lose the old one (`sub`); the running costs add
+    /// the new column sums and subtract those of the column leaving the
+    /// window (`out`).
+    pub(super) fn update(
+        cs: &mut [u16],
+        cost: &mut [u16],
+        l: u8,
+        ra: &[u8],
+        sub: Option<(u8, &[u8])>,
+        out: Option<&[u16]>,
+    ) {
+        for i in 0..cs.len() {
+            let mut s = cs[i].wrapping_add(u16::from(l.abs_diff(ra[i])));
+            if let Some((l2, rs)) = sub {
+                s = s.wrapping_sub(u16::from(l2.abs_diff(rs[i])));
             }
-            Some(s) => {
-                let ls = &left[s * w + d..(s + 1) * w];
-                let rs = &right[s * w..(s + 1) * w - d];
-                for ((((c, &l), &r), &l2), &r2) in cs.iter_mut().zip(&la[d..]).zip(&ra[..w - d]).zip(ls).zip(rs) {
-                    *c = (*c + l.abs_diff(r) as u16) - l2.abs_diff(r2) as u16;
-                }
+            cs[i] = s;
+            cost[i] = cost[i].wrapping_add(s);
+            if let Some(o) = out {
+                cost[i] = cost[i].wrapping_sub(o[i]);
             }
         }
+    }
+
+    /// The least of `cost[..nv]` and its first index; `rbest[i]`/`rbestd[i]`
+    /// take `cost[i]` and `i` where it is strictly less (the first of equal
+    /// costs wins, as in a scan by ascending disparity).
+    pub(super) fn argmin_and_right_best(
+        cost: &[u16],
+        nv: usize,
+        rbest: &mut [u16],
+        rbestd: &mut [u16],
+    ) -> (u16, usize) {
+        let (mut b, mut bi) = (u16::MAX, 0);
+        for i in 0..nv {
+            let x = cost[i];
+            if x < b {
+                b = x;
+                bi = i;
+            }
+            if x < rbest[i] {
+                rbest[i] = x;
+                rbestd[i] = i as u16;
+            }
+        }
+        (b, bi)
+    }
+
+    /// The least of `cost[..nv]` more than one index from `bd`.
+    pub(super) fn second(cost: &[u16], nv: usize, bd: usize) -> u16 {
+        let mut m = u16::MAX;
+        for (i, &x) in cost[..nv].iter().enumerate() {
+            if i.abs_diff(bd) > 1 {
+                m = m.min(x);
+            }
+        }
+        m
+    }
+}
+
+/// AVX2 versions of [`scalar`]'s kernels, the same integer operations 16
+/// lanes at a time.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// [`super::scalar::update`]; all slices are a multiple of 16 long.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn update(
+        cs: &mut [u16],
+        cost: &mut [u16],
+        l: u8,
+        ra: &[u8],
+        sub: Option<(u8, &[u8])>,
+        out: Option<&[u16]>,
+    ) {
+        let n = cs.len();
+        assert!(n % 16 == 0 && cost.len() >= n && ra.len() >= n);
+        assert!(sub.is_none_or(|s| s.1.len() >= n) && out.is_none_or(|o| o.len() >= n));
+        let absdiff =
+            |a: __m128i, b: __m128i| _mm256_cvtepu8_epi16(_mm_or_si128(_mm_subs_epu8(a, b), _mm_subs_epu8(b, a)));
+        let lv = _mm_set1_epi8(l as i8);
+        let l2v = _mm_set1_epi8(sub.map_or(0, |s| s.0) as i8);
+        for i in (0..n).step_by(16) {
+            // SAFETY: i + 16 ≤ n and every slice is at least n long (asserted).
+            unsafe {
+                let q = _mm_loadu_si128(ra.as_ptr().add(i).cast());
+                let mut s = _mm256_loadu_si256(cs.as_ptr().add(i).cast());
+                s = _mm256_add_epi16(s, absdiff(lv, q));
+                if let Some((_, rs)) = sub {
+                    let q2 = _mm_loadu_si128(rs.as_ptr().add(i).cast());
+                    s = _mm256_sub_epi16(s, absdiff(l2v, q2));
+                }
+                _mm256_storeu_si256(cs.as_mut_ptr().add(i).cast(), s);
+                let mut c = _mm256_add_epi16(_mm256_loadu_si256(cost.as_ptr().add(i).cast()), s);
+                if let Some(o) = out {
+                    c = _mm256_sub_epi16(c, _mm256_loadu_si256(o.as_ptr().add(i).cast()));
+                }
+                _mm256_storeu_si256(cost.as_mut_ptr().add(i).cast(), c);
+            }
+        }
+    }
+
+    /// Lanes `nv..` of the 16 from `i` set to u16::MAX.
+    #[target_feature(enable = "avx2")]
+    fn masked(x: __m256i, idx: __m256i, nv: __m256i) -> __m256i {
+        // idx and nv are below 2¹⁵, so the signed comparison is exact.
+        _mm256_or_si256(x, _mm256_cmpgt_epi16(_mm256_add_epi16(idx, _mm256_set1_epi16(1)), nv))
+    }
+
+    /// The least of 16 u16 lanes.
+    #[target_feature(enable = "avx2")]
+    fn hmin(x: __m256i) -> u16 {
+        let m = _mm_min_epu16(_mm256_castsi256_si128(x), _mm256_extracti128_si256::<1>(x));
+        _mm_extract_epi16::<0>(_mm_minpos_epu16(m)) as u16
+    }
+
+    /// [`super::scalar::argmin_and_right_best`]; `cost`, `rbest` and
+    /// `rbestd` are at least `nv` rounded up to 16 long.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn argmin_and_right_best(
+        cost: &[u16],
+        nv: usize,
+        rbest: &mut [u16],
+        rbestd: &mut [u16],
+    ) -> (u16, usize) {
+        let n = nv.div_ceil(16) * 16;
+        assert!(cost.len() >= n && rbest.len() >= n && rbestd.len() >= n && n < 1 << 15);
+        let nvv = _mm256_set1_epi16(nv as i16);
+        let mut idx = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let sixteen = _mm256_set1_epi16(16);
+        let mut mv = _mm256_set1_epi16(-1);
+        let mut mi = _mm256_setzero_si256();
+        for i in (0..n).step_by(16) {
+            // SAFETY: i + 16 ≤ n ≤ every slice's length (asserted).
+            unsafe {
+                let x = masked(_mm256_loadu_si256(cost.as_ptr().add(i).cast()), idx, nvv);
+                // x ≥ m ⇔ max(x, m) = x: keep the earlier lane value.
+                let ge = _mm256_cmpeq_epi16(_mm256_max_epu16(x, mv), x);
+                mi = _mm256_blendv_epi8(idx, mi, ge);
+                mv = _mm256_min_epu16(x, mv);
+                let rb = _mm256_loadu_si256(rbest.as_ptr().add(i).cast());
+                let rbd = _mm256_loadu_si256(rbestd.as_ptr().add(i).cast());
+                let rge = _mm256_cmpeq_epi16(_mm256_max_epu16(x, rb), x);
+                _mm256_storeu_si256(rbest.as_mut_ptr().add(i).cast(), _mm256_min_epu16(x, rb));
+                _mm256_storeu_si256(rbestd.as_mut_ptr().add(i).cast(), _mm256_blendv_epi8(idx, rbd, rge));
+            }
+            idx = _mm256_add_epi16(idx, sixteen);
+        }
+        // The least value; among the lanes holding it, the least index (each
+        // lane holds the first index of its least value).
+        let b = hmin(mv);
+        let other = _mm256_xor_si256(
+            _mm256_cmpeq_epi16(mv, _mm256_set1_epi16(b as i16)),
+            _mm256_set1_epi16(-1),
+        );
+        let bi = hmin(_mm256_or_si256(mi, other));
+        (b, bi as usize)
+    }
+
+    /// [`super::scalar::second`]; `cost` is at least `nv` rounded up to 16 long.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn second(cost: &[u16], nv: usize, bd: usize) -> u16 {
+        let n = nv.div_ceil(16) * 16;
+        assert!(cost.len() >= n && n < 1 << 15);
+        let nvv = _mm256_set1_epi16(nv as i16);
+        // Excluded: bd − 1 ≤ i ≤ bd + 1, i.e. lo < i < hi.
+        let lo = _mm256_set1_epi16(bd as i16 - 2);
+        let hi = _mm256_set1_epi16(bd as i16 + 2);
+        let mut idx = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let sixteen = _mm256_set1_epi16(16);
+        let mut m = _mm256_set1_epi16(-1);
+        for i in (0..n).step_by(16) {
+            // SAFETY: i + 16 ≤ n ≤ cost.len() (asserted).
+            let x = masked(unsafe { _mm256_loadu_si256(cost.as_ptr().add(i).cast()) }, idx, nvv);
+            let near = _mm256_and_si256(_mm256_cmpgt_epi16(idx, lo), _mm256_cmpgt_epi16(hi, idx));
+            m = _mm256_min_epu16(m, _mm256_or_si256(x, near));
+            idx = _mm256_add_epi16(idx, sixteen);
+        }
+        hmin(m)
     }
 }
 
@@ -486,6 +712,280 @@ pub fn stereo_depth(
 /// Noise-stream tags of the two images.
 const LEFT_STREAM: u64 = 0x5354_4552_454f_4c00;
 const RIGHT_STREAM: u64 = 0x5354_4552_454f_5200;
+
+/// The matcher as first written (disparity-major cost planes, shifted row
+/// sums), kept to check that the faster one gives the same bits.
+#[cfg(test)]
+mod reference {
+    #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+    use rayon::prelude::*;
+
+    use super::{BlockMatching, MatchParams, BAND_ROWS};
+
+    /// Disparity (pixels, sub-pixel and quantised) of every left pixel by block
+    /// matching `left` against `right` (row-major 8-bit, `width × height`);
+    /// `NaN` where no match is accepted.
+    pub(super) fn match_disparity(left: &[u8], right: &[u8], width: usize, height: usize, p: &MatchParams) -> Vec<f32> {
+        let (w, h) = (width, height);
+        let mut out = vec![f32::NAN; w * h];
+        let bm = &p.matching;
+        let r = (bm.block_size / 2) as usize;
+        let (dmin, dmax) = p.disparity_range(w);
+        if w < 2 * r + 1 || h < 2 * r + 1 || dmin > dmax || dmin + 2 * r >= w {
+            return out;
+        }
+        let nd = dmax - dmin + 1;
+        // Window standard deviation from integral images of I and I².
+        let iw = w + 1;
+        let mut s1 = vec![0u64; iw * (h + 1)];
+        let mut s2 = vec![0u64; iw * (h + 1)];
+        for v in 0..h {
+            let (mut a, mut b) = (0u64, 0u64);
+            for u in 0..w {
+                let x = left[v * w + u] as u64;
+                a += x;
+                b += x * x;
+                s1[(v + 1) * iw + u + 1] = s1[v * iw + u + 1] + a;
+                s2[(v + 1) * iw + u + 1] = s2[v * iw + u + 1] + b;
+            }
+        }
+        let ctx = Ctx {
+            left,
+            right,
+            w,
+            r,
+            dmin,
+            nd,
+            bm,
+            step: p.step,
+            s1: &s1,
+            s2: &s2,
+            iw,
+            n_win: ((2 * r + 1) * (2 * r + 1)) as f64,
+            tex2: (bm.texture_threshold as f64).powi(2),
+        };
+        let rows: Vec<usize> = (r..h - r).collect();
+        let bands: Vec<&[usize]> = rows.chunks(BAND_ROWS).collect();
+        let results: Vec<Vec<f32>> = bands.par_iter().map(|band| match_band(&ctx, band)).collect();
+        for (band, res) in bands.iter().zip(results) {
+            let v0 = band[0];
+            out[v0 * w..(v0 + band.len()) * w].copy_from_slice(&res);
+        }
+        out
+    }
+
+    /// Inputs of one band of the matcher.
+    struct Ctx<'a> {
+        left: &'a [u8],
+        right: &'a [u8],
+        w: usize,
+        r: usize,
+        dmin: usize,
+        nd: usize,
+        bm: &'a BlockMatching,
+        step: f32,
+        s1: &'a [u64],
+        s2: &'a [u64],
+        iw: usize,
+        n_win: f64,
+        tex2: f64,
+    }
+
+    impl Ctx<'_> {
+        /// Whether the left window at (u, v) has at least the texture threshold's
+        /// intensity standard deviation (from the integral images).
+        fn textured(&self, u: usize, v: usize) -> bool {
+            let (r, iw) = (self.r, self.iw);
+            let (u0, v0, u1, v1) = (u - r, v - r, u + r + 1, v + r + 1);
+            let sum = |s: &[u64]| (s[v1 * iw + u1] + s[v0 * iw + u0] - s[v0 * iw + u1] - s[v1 * iw + u0]) as f64;
+            let (m, q) = (sum(self.s1) / self.n_win, sum(self.s2) / self.n_win);
+            q - m * m >= self.tex2
+        }
+    }
+
+    /// One band of rows, with AVX2 code generation where the CPU has it (the
+    /// integer and floating-point operations are the same, so is the result).
+    fn match_band(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { match_band_avx2(c, band) };
+            }
+        }
+        match_band_impl(c, band)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn match_band_avx2(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
+        match_band_impl(c, band)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // columns index several per-column arrays at once
+    fn match_band_impl(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
+        let Ctx {
+            left,
+            right,
+            w,
+            r,
+            dmin,
+            nd,
+            bm,
+            step,
+            ..
+        } = *c;
+        let mut res = vec![f32::NAN; band.len() * w];
+        let mut colsum = vec![0u16; nd * w];
+        let mut cost = vec![u16::MAX; nd * w];
+        let mut best = vec![u16::MAX; w];
+        let mut bestd = vec![0u16; w];
+        let mut rbest = vec![u16::MAX; w];
+        let mut rbestd = vec![0u16; w];
+        let mut second = vec![u16::MAX; w];
+        // Column sums for the band's first row.
+        let v0 = band[0];
+        for vv in v0 - r..=v0 + r {
+            add_row(&mut colsum, left, right, w, vv, dmin, nd, None);
+        }
+        for (bi, &v) in band.iter().enumerate() {
+            if bi > 0 {
+                add_row(&mut colsum, left, right, w, v + r, dmin, nd, Some(v - r - 1));
+            }
+            best.fill(u16::MAX);
+            rbest.fill(u16::MAX);
+            second.fill(u16::MAX);
+            for di in 0..nd {
+                let d = dmin + di;
+                let lo = d + r;
+                let hi = w - r;
+                let cs = &colsum[di * w..(di + 1) * w];
+                let c = &mut cost[di * w..(di + 1) * w];
+                if lo >= hi {
+                    c.fill(u16::MAX);
+                    continue;
+                }
+                c[..lo].fill(u16::MAX);
+                c[hi..].fill(u16::MAX);
+                let out = &mut c[lo..hi];
+                out.copy_from_slice(&cs[lo - r..hi - r]);
+                for k in 1..=2 * r {
+                    for (o, x) in out.iter_mut().zip(&cs[lo - r + k..hi - r + k]) {
+                        *o += *x;
+                    }
+                }
+                let dd = di as u16;
+                for ((b, bd), &x) in best[lo..hi].iter_mut().zip(&mut bestd[lo..hi]).zip(out.iter()) {
+                    let better = x < *b;
+                    *b = if better { x } else { *b };
+                    *bd = if better { dd } else { *bd };
+                }
+                // Right image: its pixel k = u − d.
+                for ((b, bd), &x) in rbest[lo - d..hi - d]
+                    .iter_mut()
+                    .zip(&mut rbestd[lo - d..hi - d])
+                    .zip(out.iter())
+                {
+                    let better = x < *b;
+                    *b = if better { x } else { *b };
+                    *bd = if better { dd } else { *bd };
+                }
+            }
+            if bm.uniqueness_ratio > 0.0 {
+                for di in 0..nd {
+                    let c = &cost[di * w..(di + 1) * w];
+                    let dd = di as u16;
+                    for ((s, &bd), &x) in second.iter_mut().zip(&bestd).zip(c) {
+                        let far = bd.abs_diff(dd) > 1;
+                        *s = if far && x < *s { x } else { *s };
+                    }
+                }
+            }
+            let row = &mut res[bi * w..(bi + 1) * w];
+            for u in dmin + r..w - r {
+                let b = best[u];
+                if b == u16::MAX {
+                    continue;
+                }
+                let bd = bestd[u] as usize;
+                if bd == 0 || bd + 1 >= nd {
+                    continue;
+                }
+                if bm.uniqueness_ratio > 0.0
+                    && second[u] != u16::MAX
+                    && (second[u] as f32) < b as f32 * (1.0 + bm.uniqueness_ratio)
+                {
+                    continue;
+                }
+                let d = dmin + bd;
+                let k = u - d;
+                if rbest[k] == u16::MAX || (rbestd[k] as i64 - bd as i64).unsigned_abs() > bm.lr_max_diff_px as u64 {
+                    continue;
+                }
+                if bm.texture_threshold > 0.0 && !c.textured(u, v) {
+                    continue;
+                }
+                let (c0, c2) = (cost[(bd - 1) * w + u], cost[(bd + 1) * w + u]);
+                if c0 == u16::MAX || c2 == u16::MAX {
+                    continue;
+                }
+                let (c0, c1, c2) = (c0 as f32, b as f32, c2 as f32);
+                let den = c0 - 2.0 * c1 + c2;
+                let delta = if den > 0.0 {
+                    ((c0 - c2) / (2.0 * den)).clamp(-0.5, 0.5)
+                } else {
+                    0.0
+                };
+                let mut df = d as f32 + delta;
+                if step > 0.0 {
+                    df = (df / step).round() * step;
+                }
+                row[u] = df;
+            }
+        }
+        res
+    }
+
+    /// Adds the absolute differences of row `add` to every disparity's column
+    /// sums and, if given, subtracts those of row `sub`. Column `u` of disparity
+    /// `dmin + di` compares left `u` with right `u − d` (columns `u < d` stay 0).
+    #[allow(clippy::too_many_arguments)]
+    fn add_row(
+        colsum: &mut [u16],
+        left: &[u8],
+        right: &[u8],
+        w: usize,
+        add: usize,
+        dmin: usize,
+        nd: usize,
+        sub: Option<usize>,
+    ) {
+        let la = &left[add * w..(add + 1) * w];
+        let ra = &right[add * w..(add + 1) * w];
+        for di in 0..nd {
+            let d = dmin + di;
+            if d >= w {
+                break;
+            }
+            let cs = &mut colsum[di * w + d..(di + 1) * w];
+            match sub {
+                None => {
+                    for ((c, &l), &r) in cs.iter_mut().zip(&la[d..]).zip(&ra[..w - d]) {
+                        *c += l.abs_diff(r) as u16;
+                    }
+                }
+                Some(s) => {
+                    let ls = &left[s * w + d..(s + 1) * w];
+                    let rs = &right[s * w..(s + 1) * w - d];
+                    for ((((c, &l), &r), &l2), &r2) in cs.iter_mut().zip(&la[d..]).zip(&ra[..w - d]).zip(ls).zip(rs) {
+                        *c = (*c + l.abs_diff(r) as u16) - l2.abs_diff(r2) as u16;
+                    }
+                }
+            }
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -669,6 +1169,64 @@ mod tests {
         }
     }
 
+    /// The matcher gives exactly the bits of the reference implementation
+    /// over window sizes, checks switched on and off, search ranges reaching
+    /// past the image, and scenes with depth steps and textureless patches.
+    #[test]
+    fn matcher_gives_the_reference_matchers_bits() {
+        let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        // (w, h, block, uniqueness, texture, lr, step, fb, near, far)
+        let cases = [
+            (120, 50, 7, 0.1, 4.0, 1, 0.125, 100.0, 1.0, 10.0),
+            (97, 31, 3, 0.0, 0.0, 0, 0.0, 100.0, 2.0, 8.0),
+            (131, 40, 11, 0.03, 2.5, 1, 0.125, 100.0, 1.0, 10.0),
+            (150, 45, 15, 0.5, 1.0, 3, 0.25, 100.0, 1.0, 50.0),
+            (64, 30, 9, 0.05, 0.0, 16, 0.0, 300.0, 4.0, 100.0),
+            (40, 20, 5, 0.1, 2.0, 1, 0.125, 100.0, 1.0, 3.0),
+            (30, 30, 13, 0.1, 2.0, 1, 0.125, 100.0, 1.0, 3.0),
+        ];
+        for (n, &(w, h, bs, uniq, tex, lr, step, fb, near, far)) in cases.iter().enumerate() {
+            let scene = |u: f32, v: usize| {
+                let vf = v as f32;
+                let d = if (w as f32 * 0.55..w as f32 * 0.8).contains(&u) && v > h / 3 {
+                    fb / near * 0.6 + vf * 0.05
+                } else {
+                    fb / far * 1.5 + u * 0.02
+                };
+                let c = if u < w as f32 * 0.2 && v < h / 2 {
+                    128.0
+                } else {
+                    texture(u + 37.0 * n as f32, vf) * 0.7 + 40.0
+                };
+                (d, c)
+            };
+            let (l, r) = pair(w, h, scene);
+            let (l, r) = (noisy(&l, w, 11 + n as u64), noisy(&r, w, 50 + n as u64));
+            let p = MatchParams {
+                fb,
+                step,
+                min_range: near,
+                max_range: far,
+                matching: BlockMatching {
+                    block_size: bs,
+                    intensity_noise_sigma: 2.0,
+                    uniqueness_ratio: uniq,
+                    texture_threshold: tex,
+                    lr_max_diff_px: lr,
+                    search_range: [near, far],
+                },
+            };
+            let got = match_disparity(&l, &r, w, h, &p);
+            let want = reference::match_disparity(&l, &r, w, h, &p);
+            assert_eq!(bits(&got), bits(&want), "case {n}");
+            let plain = match_disparity_with(&l, &r, w, h, &p, false);
+            assert_eq!(bits(&plain), bits(&want), "case {n}, plain kernels");
+            if n < 4 {
+                assert!(got.iter().any(|d| d.is_finite()), "case {n} matches somewhere");
+            }
+        }
+    }
+
     #[test]
     fn matching_does_not_depend_on_thread_count() {
         let (w, h) = (120, 80);
@@ -745,6 +1303,58 @@ mod scene_tests {
         assert!(vt + vo < nt + no);
         // The reported intensity is the noisy left image, not the clean one.
         assert_ne!(pre.frames[0].intensity, ideal.frames[0].intensity);
+    }
+
+    /// On a rendered Bumblebee pair at full resolution (the benchmark's
+    /// scene), the matcher gives exactly the reference implementation's bits.
+    #[test]
+    fn matcher_gives_the_reference_bits_on_a_rendered_pair() {
+        use crate::camera::Camera;
+        use crate::physics::{Jittered, Rig};
+        use crate::render::RenderScene;
+        let s = Scene::load(scene_path("katana")).unwrap();
+        let mut rig = Rig::new(&s).unwrap();
+        let o = s.object("pepsi_can").unwrap();
+        rig.place_object(
+            &s,
+            o,
+            s.pose("flat_perpendicular").unwrap(),
+            0.0,
+            Jittered::draw(&s, o, 0),
+        );
+        let rs = RenderScene::from_rig(&rig, &s.lighting);
+        let cam = Camera::from_spec(&s.cameras[s.depth_camera]);
+        let partner = cam.stereo_partner().unwrap();
+        let (l, r) = (
+            rs.render(&cam, true).rgb.unwrap(),
+            rs.render(&partner, true).rgb.unwrap(),
+        );
+        let crate::scene::SensorModel::Stereo {
+            baseline,
+            disparity_step_px,
+            min_range,
+            max_range,
+            block_matching,
+            ..
+        } = &cam.sensor
+        else {
+            panic!("stereo")
+        };
+        let (w, h) = (cam.intrinsics.width as usize, cam.intrinsics.height as usize);
+        let gl = super::noisy_grey(&l, w, block_matching.intensity_noise_sigma, 1, 0, 1);
+        let gr = super::noisy_grey(&r, w, block_matching.intensity_noise_sigma, 1, 0, 2);
+        let p = super::MatchParams {
+            fb: cam.intrinsics.fx * baseline,
+            step: *disparity_step_px,
+            min_range: min_range.max(block_matching.search_range[0]),
+            max_range: max_range.min(block_matching.search_range[1]),
+            matching: block_matching.clone(),
+        };
+        let got = super::match_disparity(&gl, &gr, w, h, &p);
+        let want = super::reference::match_disparity(&gl, &gr, w, h, &p);
+        let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&got), bits(&want));
+        assert!(got.iter().filter(|d| d.is_finite()).count() > w * h / 4);
     }
 
     #[test]
