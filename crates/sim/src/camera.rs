@@ -310,6 +310,50 @@ impl Camera {
         Some(map)
     }
 
+    /// The normalised ray coordinates `(x, y)` of every pixel (row major),
+    /// those of [`Self::pixel_dir_camera`] (`x, y` of its z = 1 direction),
+    /// bit for bit. Cached per intrinsics and coefficients like
+    /// [`Self::ideal_pixel_map`]; `None` without distortion, where
+    /// `((u − cx)/fx, (v − cy)/fy)` is as cheap as a look-up.
+    pub fn pixel_dir_map(&self) -> Option<std::sync::Arc<Vec<(f32, f32)>>> {
+        use std::collections::HashMap;
+        use std::sync::{Arc, Mutex, OnceLock};
+        type Key = (u32, u32, [u32; 4], [u32; 5]);
+        type Map = Arc<Vec<(f32, f32)>>;
+        static CACHE: OnceLock<Mutex<HashMap<Key, Map>>> = OnceLock::new();
+        if self.distortion.is_zero() {
+            return None;
+        }
+        let i = &self.intrinsics;
+        let key = (
+            i.width,
+            i.height,
+            [i.fx, i.fy, i.cx, i.cy].map(f32::to_bits),
+            self.distortion.0.map(f32::to_bits),
+        );
+        let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+        if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
+            return Some(m);
+        }
+        use rayon::prelude::*;
+        let w = i.width as usize;
+        let map: Vec<(f32, f32)> = (0..w * i.height as usize)
+            .into_par_iter()
+            .map(|k| {
+                let d = self.pixel_dir_camera((k % w) as f32, (k / w) as f32);
+                (d.x, d.y)
+            })
+            .collect();
+        let map = Arc::new(map);
+        if let Ok(mut c) = cache.lock() {
+            if c.len() > 64 {
+                c.clear();
+            }
+            c.insert(key, map.clone());
+        }
+        Some(map)
+    }
+
     /// Description for perception.
     pub fn info(&self) -> CameraInfo {
         let (model, baseline) = match &self.sensor {

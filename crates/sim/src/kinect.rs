@@ -39,6 +39,8 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Deserialize;
 
+use rapier3d::prelude::Vector;
+
 use crate::camera::Camera;
 use crate::error::{Result, SimError};
 use crate::physics::instance_id;
@@ -97,8 +99,24 @@ pub fn ir_albedo(scene: &RenderScene, camera: &Camera, buffers: &RenderBuffers) 
     for (i, it) in scene.items.iter().enumerate() {
         by_id[instance_id(it.role) as usize].push(i);
     }
+    // Ids whose items all look alike (the rails; an arm of one colour): any
+    // of them gives the same albedo, so none needs the nearest-item search.
+    let alike = |a: &Material, b: &Material| match (a, b) {
+        (Material::Wood { dark: x }, Material::Wood { dark: y }) => x == y,
+        (Material::Solid(x), Material::Solid(y)) => x.map(f32::to_bits) == y.map(f32::to_bits),
+        _ => false,
+    };
+    let uniform: Vec<bool> = by_id
+        .iter()
+        .map(|c| {
+            c.iter()
+                .all(|&k| alike(&scene.items[k].material, &scene.items[c[0]].material))
+        })
+        .collect();
     let inv: Vec<_> = scene.items.iter().map(|it| it.pose.inverse()).collect();
     let c2w = camera.camera_to_world;
+    let dirs = camera.pixel_dir_map();
+    let k = camera.intrinsics;
     let mut out = vec![0.0f32; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
         for (u, o) in row.iter_mut().enumerate() {
@@ -106,11 +124,18 @@ pub fn ir_albedo(scene: &RenderScene, camera: &Camera, buffers: &RenderBuffers) 
             if !z.is_finite() {
                 continue;
             }
-            let p = c2w.transform_point(camera.pixel_dir_camera(u as f32, v as f32) * z);
-            let cands = &by_id[buffers.instance[v * w + u] as usize];
+            // `camera.pixel_dir_camera(u, v)`, looked up.
+            let (x, y) = match &dirs {
+                Some(m) => m[v * w + u],
+                None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
+            };
+            let p = c2w.transform_point(Vector::new(x, y, 1.0) * z);
+            let id = buffers.instance[v * w + u] as usize;
+            let cands = &by_id[id];
             let k = match cands.len() {
                 0 => continue,
                 1 => cands[0],
+                _ if uniform[id] => cands[0],
                 _ => *cands
                     .iter()
                     .min_by(|&&a, &&b| {
@@ -164,6 +189,17 @@ pub fn kinect_depth(
     let fb_ref = kinect.reference_fx * b.abs();
     let q = kinect.disparity_step_px;
     let point = |u: usize, v: usize, z: f32| [(u as f32 - k.cx) * z / k.fx, (v as f32 - k.cy) * z / k.fy, z];
+    // Every pixel's back-projection, for the surface normals (each pixel's is
+    // used by its four neighbours).
+    let points: Option<Vec<[f32; 3]>> = (kinect.ir_min_return > 0.0).then(|| {
+        let mut pts = vec![[0.0f32; 3]; w * h];
+        pts.par_chunks_mut(w.max(1)).enumerate().for_each(|(v, row)| {
+            for (u, o) in row.iter_mut().enumerate() {
+                *o = point(u, v, truth[v * w + u]);
+            }
+        });
+        pts
+    });
     let mut out = vec![f32::NAN; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
         let tr = &truth[v * w..(v + 1) * w];
@@ -198,35 +234,24 @@ pub fn kinect_depth(
             if !z.is_finite() || z < *min_range || z > *max_range || shadow[u] {
                 continue;
             }
-            let at = |du: i64, dv: i64| -> Option<f32> {
-                let (nu, nv) = (u as i64 + du, v as i64 + dv);
-                if nu < 0 || nv < 0 || nu >= w as i64 || nv >= h as i64 {
-                    None
-                } else {
-                    Some(truth[nv as usize * w + nu as usize])
-                }
-            };
-            let mut is_edge = false;
-            for (du, dv) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                if let Some(zn) = at(du, dv) {
-                    if !zn.is_finite() || (zn - z).abs() > *edge_jump {
-                        is_edge = true;
-                        break;
-                    }
-                }
-            }
+            // Missing depth at depth jumps to any 4-neighbour.
+            let jump = |zn: f32| !zn.is_finite() || (zn - z).abs() > *edge_jump;
+            let is_edge = (u > 0 && jump(tr[u - 1]))
+                || (u + 1 < w && jump(tr[u + 1]))
+                || (v > 0 && jump(truth[(v - 1) * w + u]))
+                || (v + 1 < h && jump(truth[(v + 1) * w + u]));
             if is_edge {
                 continue;
             }
-            if kinect.ir_min_return > 0.0 {
+            if let Some(pts) = &points {
                 let a = albedo.map_or(1.0, |a| a[v * w + u]);
                 // Surface normal from the neighbours' back-projections (one-sided at the border).
                 let (ul, ur) = (u.saturating_sub(1), (u + 1).min(w - 1));
                 let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
                 let mut cos = 1.0;
                 if ul != ur && vu != vd {
-                    let (pl, pr) = (point(ul, v, truth[v * w + ul]), point(ur, v, truth[v * w + ur]));
-                    let (pu, pd) = (point(u, vu, truth[vu * w + u]), point(u, vd, truth[vd * w + u]));
+                    let (pl, pr) = (pts[v * w + ul], pts[v * w + ur]);
+                    let (pu, pd) = (pts[vu * w + u], pts[vd * w + u]);
                     let ex = [pr[0] - pl[0], pr[1] - pl[1], pr[2] - pl[2]];
                     let ey = [pd[0] - pu[0], pd[1] - pu[1], pd[2] - pu[2]];
                     let n = [
@@ -234,7 +259,7 @@ pub fn kinect_depth(
                         ex[2] * ey[0] - ex[0] * ey[2],
                         ex[0] * ey[1] - ex[1] * ey[0],
                     ];
-                    let p = point(u, v, z);
+                    let p = pts[v * w + u];
                     let l = [b - p[0], -p[1], -p[2]];
                     let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
                     let ll = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
@@ -248,7 +273,7 @@ pub fn kinect_depth(
             }
             let mut zm = z + axial_sigma_coeff * z * z * e;
             if q > 0.0 && fb_ref > 0.0 {
-                let d = (fb_ref / zm / q).round() * q;
+                let d = crate::imaging::round(fb_ref / zm / q) * q;
                 if d <= 0.0 {
                     continue;
                 }

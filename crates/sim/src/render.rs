@@ -322,6 +322,18 @@ impl RenderScene {
             .copied()
             .filter(|b| b.0 < self.items.len())
             .collect();
+        // Their union, grown by a millimetre: a shadow ray that misses it
+        // misses every one of them (the margin dwarfs the slab test's
+        // rounding), so most static pixels are settled by one slab test.
+        let over_union = over_boxes.iter().fold(None, |u: Option<([f32; 3], [f32; 3])>, b| {
+            let (mut mn, mut mx) = u.unwrap_or((b.1, b.2));
+            for a in 0..3 {
+                mn[a] = mn[a].min(b.1[a]);
+                mx[a] = mx[a].max(b.2[a]);
+            }
+            Some((mn, mx))
+        });
+        let over_union = over_union.map(|(mn, mx)| (mn.map(|c| c - 1e-3), mx.map(|c| c + 1e-3)));
         let render_row =
             |v: usize, drow: &mut [f32], irow: &mut [u8], mut crow: Option<&mut [u8]>, mut srow: Option<&mut [u8]>| {
                 // Candidates of this row with their pixel interval, nearest first.
@@ -454,8 +466,9 @@ impl RenderScene {
                             // A moving item between this static point and the light shadows it.
                             let shadowed = match b.shadow_rgb.as_ref() {
                                 Some(sh) if !over_boxes.is_empty() => {
-                                    let p = eye + dir * (b.depth[i] / dir.dot(fwd));
-                                    self.in_shadow(p + self.light * 1e-4, &over_boxes).then_some(sh)
+                                    let p = eye + dir * (b.depth[i] / dir.dot(fwd)) + self.light * 1e-4;
+                                    let near = over_union.is_some_and(|(mn, mx)| ray_hits_box(p, self.light, mn, mx));
+                                    (near && self.in_shadow(p, &over_boxes)).then_some(sh)
                                 }
                                 _ => None,
                             };
@@ -778,14 +791,17 @@ pub fn wood(p: Vector, dark: bool) -> [f32; 3] {
     });
     // Offset so both scenes' tables (x in [-0.2, 1.2], y in [-0.7, 0.7] m) fit
     // in one tile without a seam.
+    use crate::imaging::floor;
     let wrap = |v: f32| {
         let t = v / WOOD_TILE_M;
-        (t - t.floor()) * n as f32
+        (t - floor(t)) * n as f32
     };
     let (fx, fy) = (wrap(p.x + 0.2), wrap(p.y + 0.72));
-    let (x0, y0) = (fx as usize % n, fy as usize % n);
-    let (x1, y1) = ((x0 + 1) % n, (y0 + 1) % n);
-    let (tx, ty) = (fx - fx.floor(), fy - fy.floor());
+    // fx, fy ∈ [0, n]: the texel indices modulo n without a division.
+    let wrap_index = |i: usize| if i >= n { i - n } else { i };
+    let (x0, y0) = (wrap_index(fx as usize), wrap_index(fy as usize));
+    let (x1, y1) = (wrap_index(x0 + 1), wrap_index(y0 + 1));
+    let (tx, ty) = (fx - floor(fx), fy - floor(fy));
     let texel = |x: usize, y: usize| tile[y * n + x];
     let (a, b, c00, d) = (texel(x0, y0), texel(x1, y0), texel(x0, y1), texel(x1, y1));
     let mut c = [0.0f32; 3];
