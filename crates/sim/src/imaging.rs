@@ -40,7 +40,7 @@ const GAINS_ROW: u64 = u64::MAX;
 /// already, and they, NaN and the infinities take `f32::round`.
 #[inline(always)]
 pub(crate) fn round(x: f32) -> f32 {
-    if !(x.abs() < 8_388_608.0) {
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
         return x.round();
     }
     // Truncation toward zero; the fraction x − t is exact.
@@ -58,7 +58,7 @@ pub(crate) fn round(x: f32) -> f32 {
 /// `x.floor()` without the library call, bit for bit (see [`round`]).
 #[inline(always)]
 pub(crate) fn floor(x: f32) -> f32 {
-    if !(x.abs() < 8_388_608.0) {
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
         return x.floor();
     }
     let t = (x as i32 as f32).copysign(x);
