@@ -35,40 +35,6 @@ const SALT: u64 = 0x5EED_1A6E_0000_0001;
 /// The row index of the stream of a frame's gains.
 const GAINS_ROW: u64 = u64::MAX;
 
-/// `x.round()` (halves away from zero) without the library call, bit for bit
-/// (the sign of a zero included); magnitudes of 2²³ and more are integers
-/// already, and they, NaN and the infinities take `f32::round`.
-#[inline(always)]
-pub(crate) fn round(x: f32) -> f32 {
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        return x.round();
-    }
-    // Truncation toward zero; the fraction x − t is exact.
-    let t = (x as i32 as f32).copysign(x);
-    let f = x - t;
-    if f >= 0.5 {
-        t + 1.0
-    } else if f <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    }
-}
-
-/// `x.floor()` without the library call, bit for bit (see [`round`]).
-#[inline(always)]
-pub(crate) fn floor(x: f32) -> f32 {
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        return x.floor();
-    }
-    let t = (x as i32 as f32).copysign(x);
-    if t > x {
-        t - 1.0
-    } else {
-        t
-    }
-}
-
 /// A frame's exposure gain and per-channel white-balance gains.
 pub fn frame_gains(noise: &ImageNoise, channels: usize, seed: u64, frame: u64) -> [f32; 3] {
     let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ SALT, frame, GAINS_ROW));
@@ -103,7 +69,7 @@ pub fn apply_noise(data: &mut [u8], width: usize, channels: usize, noise: &Image
             let mu = f32::from(*px) * gains[i % channels];
             let e: f32 = StandardNormal.sample(&mut rng);
             let y = mu + noise_sigma(noise, mu) * e;
-            *px = round(y).clamp(0.0, 255.0) as u8;
+            *px = y.round().clamp(0.0, 255.0) as u8;
         }
     });
 }
@@ -126,44 +92,6 @@ mod tests {
         let m = v.iter().map(|&x| x as f64).sum::<f64>() / n;
         let var = v.iter().map(|&x| (x as f64 - m).powi(2)).sum::<f64>() / (n - 1.0);
         (m, var)
-    }
-
-    #[test]
-    fn round_and_floor_are_the_library_functions() {
-        let mut xs = vec![0.0f32, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999997, -0.49999997];
-        xs.extend([
-            8_388_607.5,
-            -8_388_607.5,
-            8_388_608.0,
-            1e30,
-            -1e30,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-        ]);
-        xs.extend([
-            f32::MIN_POSITIVE,
-            -f32::MIN_POSITIVE,
-            255.49998,
-            254.50002,
-            0.99999994,
-            -0.99999994,
-        ]);
-        let mut k = 0x1234_5678u32;
-        for _ in 0..200_000 {
-            k ^= k << 13;
-            k ^= k >> 17;
-            k ^= k << 5;
-            let x = f32::from_bits(k);
-            if x.is_finite() && x.abs() < 1e9 {
-                xs.push(x);
-            }
-            xs.push((k % 100_000) as f32 / 64.0 - 700.0);
-        }
-        for x in xs {
-            assert_eq!(round(x).to_bits(), x.round().to_bits(), "round({x})");
-            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor({x})");
-        }
-        assert!(round(f32::NAN).is_nan() && floor(f32::NAN).is_nan());
     }
 
     #[test]

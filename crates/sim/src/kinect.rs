@@ -273,7 +273,7 @@ pub fn kinect_depth(
             }
             let mut zm = z + axial_sigma_coeff * z * z * e;
             if q > 0.0 && fb_ref > 0.0 {
-                let d = crate::imaging::round(fb_ref / zm / q) * q;
+                let d = (fb_ref / zm / q).round() * q;
                 if d <= 0.0 {
                     continue;
                 }

@@ -791,17 +791,16 @@ pub fn wood(p: Vector, dark: bool) -> [f32; 3] {
     });
     // Offset so both scenes' tables (x in [-0.2, 1.2], y in [-0.7, 0.7] m) fit
     // in one tile without a seam.
-    use crate::imaging::floor;
     let wrap = |v: f32| {
         let t = v / WOOD_TILE_M;
-        (t - floor(t)) * n as f32
+        (t - t.floor()) * n as f32
     };
     let (fx, fy) = (wrap(p.x + 0.2), wrap(p.y + 0.72));
     // fx, fy ∈ [0, n]: the texel indices modulo n without a division.
     let wrap_index = |i: usize| if i >= n { i - n } else { i };
     let (x0, y0) = (wrap_index(fx as usize), wrap_index(fy as usize));
     let (x1, y1) = (wrap_index(x0 + 1), wrap_index(y0 + 1));
-    let (tx, ty) = (fx - floor(fx), fy - floor(fy));
+    let (tx, ty) = (fx - fx.floor(), fy - fy.floor());
     let texel = |x: usize, y: usize| tile[y * n + x];
     let (a, b, c00, d) = (texel(x0, y0), texel(x1, y0), texel(x0, y1), texel(x1, y1));
     let mut c = [0.0f32; 3];

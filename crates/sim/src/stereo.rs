@@ -155,7 +155,7 @@ pub fn noisy_grey(rgb: &[u8], width: usize, sigma: f32, seed: u64, frame: u64, s
             } else {
                 0.0
             };
-            *o = crate::imaging::round(y + n).clamp(0.0, 255.0) as u8;
+            *o = (y + n).round().clamp(0.0, 255.0) as u8;
         }
     });
     out
@@ -455,7 +455,7 @@ fn match_band_impl<const SIMD: bool>(c: &Ctx<'_>, band: &[usize]) -> Vec<f32> {
             };
             let mut df = d as f32 + delta;
             if step > 0.0 {
-                df = crate::imaging::round(df / step) * step;
+                df = (df / step).round() * step;
             }
             row[u] = df;
         }
