@@ -21,9 +21,12 @@
 //! either. (It used to take both in pixels: a 4-pixel dilation that joins
 //! a moving book's stripes at 320×240 leaves them apart at 640×480, where
 //! the largest component stayed a single stripe and no contact was found.)
-//! The defaults were chosen on a tuning set of simulated trials (seeds
-//! 0–9) and are scored on a separate test set (seeds 100–109), both at
-//! 320×240 and 640×480 (`tests/it/contact_sets.rs`, crate README).
+//! The jump `relative_jump` = 1.0 and the foreground's shadow test
+//! ([`ForegroundParams`]) were chosen on the tuning set of simulated trials
+//! (seeds 0 and 1 of the tuning range 0–9, realistic sensors, 320×240;
+//! `crates/rig/examples/tune_perception.rs`) and are scored on the separate
+//! test set (seeds from 100, both 320×240 and 640×480; `afford
+//! score-perception`), crate README.
 //!
 //! ## The reference image
 //!
@@ -93,7 +96,7 @@ impl Default for ContactParams {
             window_scale: 1.3,
             dilation: 0.08,
             mean_frames: 3,
-            relative_jump: 1.5,
+            relative_jump: 1.0,
             min_jump: 0.024,
             warm_up: 2,
         }

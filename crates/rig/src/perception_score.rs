@@ -160,6 +160,19 @@ fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// Simulates, perceives and scores one trial.
 pub fn score_trial(scene: &Scene, t: &ScoreTrial, opts: &ScoreOptions) -> Result<TrialScore> {
+    let mut scores = score_trial_under(scene, t, opts.video_size, std::slice::from_ref(&opts.perception))?;
+    Ok(scores.remove(0))
+}
+
+/// Simulates one trial once and perceives and scores it under each of
+/// `settings` (one row per setting, in order): what a sweep over
+/// perception's thresholds needs, at the cost of one simulation per trial.
+pub fn score_trial_under(
+    scene: &Scene,
+    t: &ScoreTrial,
+    video_size: Option<(u32, u32)>,
+    settings: &[PerceiveParams],
+) -> Result<Vec<TrialScore>> {
     let start = std::time::Instant::now();
     let req = TrialRequest {
         object: t.object.clone(),
@@ -168,16 +181,32 @@ pub fn score_trial(scene: &Scene, t: &ScoreTrial, opts: &ScoreOptions) -> Result
         seed: t.seed,
     };
     let capture = CaptureOptions {
-        video_size: opts.video_size,
+        video_size,
         ..CaptureOptions::default()
     };
     let trial = run_trial(scene, &req, &capture)?;
     let simulate_s = start.elapsed().as_secs_f64();
-    let start = std::time::Instant::now();
     let name = format!("{} {} seed {}", t.object, t.pose, t.seed);
-    let perceived = perceive_recording(&recording(&name, &trial.sensors)?, &opts.perception);
-    let perceive_s = start.elapsed().as_secs_f64();
+    let rec = recording(&name, &trial.sensors)?;
+    let mut out = Vec::with_capacity(settings.len());
+    for params in settings {
+        let start = std::time::Instant::now();
+        let perceived = perceive_recording(&rec, params);
+        let perceive_s = start.elapsed().as_secs_f64();
+        out.push(score_perceived(scene, t, &trial, perceived, simulate_s, perceive_s));
+    }
+    Ok(out)
+}
 
+/// Scores one perception result against the trial's ground truth.
+fn score_perceived(
+    scene: &Scene,
+    t: &ScoreTrial,
+    trial: &Trial,
+    perceived: afford_perception::Result<TrialPerception>,
+    simulate_s: f64,
+    perceive_s: f64,
+) -> TrialScore {
     // Ground truth from here on: scoring only.
     let g = &trial.truth.ground;
     let video = trial
@@ -186,7 +215,7 @@ pub fn score_trial(scene: &Scene, t: &ScoreTrial, opts: &ScoreOptions) -> Result
         .first()
         .map(|f| format!("{}x{}", f.camera.intrinsics.width, f.camera.intrinsics.height))
         .unwrap_or_else(|| "none".into());
-    let true_contact = true_contact_frame(&trial);
+    let true_contact = true_contact_frame(trial);
     let mut s = TrialScore {
         scene: scene.name.clone(),
         object: t.object.clone(),
@@ -212,7 +241,7 @@ pub fn score_trial(scene: &Scene, t: &ScoreTrial, opts: &ScoreOptions) -> Result
     match perceived {
         Err(e) => s.failure = Some(e.to_string()),
         Ok(p) => {
-            s.iou = iou(&p, &trial);
+            s.iou = iou(&p, trial);
             let errors: Vec<f64> = p
                 .trajectory
                 .points
@@ -227,7 +256,7 @@ pub fn score_trial(scene: &Scene, t: &ScoreTrial, opts: &ScoreOptions) -> Result
             s.contact_error = true_contact.map(|c| p.contact_frame as i64 - c as i64);
         }
     }
-    Ok(s)
+    s
 }
 
 /// Scores `trials` on `threads` workers (0: one per core), calling

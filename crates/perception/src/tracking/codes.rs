@@ -6,7 +6,7 @@ use image::RgbImage;
 
 use super::foreground::{ForegroundParams, Rect};
 use super::histogram::ColourBins;
-use super::hsv::{hsv_difference, rgb_to_hsv, HsvImage};
+use super::hsv::{rgb_to_hsv, HsvImage};
 
 const UNSET: u8 = u8::MAX;
 
@@ -15,7 +15,7 @@ pub(crate) struct FrameCodes<'a> {
     frame: &'a RgbImage,
     background: &'a HsvImage,
     bins: ColourBins,
-    thresholds: [f32; 3],
+    foreground: ForegroundParams,
     background_bin: u8,
     codes: Vec<u8>,
 }
@@ -27,7 +27,7 @@ impl<'a> FrameCodes<'a> {
             frame,
             background,
             bins,
-            thresholds: fg.thresholds,
+            foreground: *fg,
             background_bin: bins.background() as u8,
             codes: vec![UNSET; frame.width() as usize * frame.height() as usize],
         }
@@ -61,9 +61,7 @@ impl<'a> FrameCodes<'a> {
         }
         let raw = self.frame.as_raw();
         let hsv = rgb_to_hsv([raw[3 * i], raw[3 * i + 1], raw[3 * i + 2]]);
-        let d = hsv_difference(hsv, self.background.data[i]);
-        let t = self.thresholds;
-        let c = if d[0] > t[0] || d[1] > t[1] || d[2] > t[2] {
+        let c = if self.foreground.is_foreground(hsv, self.background.data[i]) {
             self.bins.bin(hsv) as u8
         } else {
             self.background_bin

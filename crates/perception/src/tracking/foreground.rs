@@ -65,6 +65,87 @@ pub enum ChannelRule {
     Any,
 }
 
+/// How the saturation difference is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SaturationDifference {
+    /// `|S_X − S_B|`, as Alg. 7 writes it.
+    Absolute,
+    /// `|S_X − S_B| · min(1, max(V_X, V_B) / ½)`: saturation `(max − min)/max`
+    /// of a dark pixel is the ratio of two small, noisy numbers (a pixel of
+    /// 20 DN with 4 DN of noise swings its saturation by 0.3), so below half
+    /// of full scale the difference is weighted by value, as the hue
+    /// difference is weighted by saturation; at or above it (where 4 DN move
+    /// the saturation by less than 0.03) it is the absolute difference.
+    ValueWeighted,
+}
+
+/// The value below which [`SaturationDifference::ValueWeighted`] weights.
+const DARK_VALUE: f32 = 0.5;
+
+/// Cast-shadow suppression in HSV (Cucchiara, Grana, Piccardi and Prati,
+/// "Detecting moving objects, ghosts, and shadows in video streams", IEEE
+/// TPAMI 25(10), 2003, Eq. 5): a pixel that changed is a shadow, not
+/// foreground, when it got darker (or lighter) by a bounded ratio with
+/// little change of saturation and hue —
+///
+/// `α ≤ min(V_X, V_B) / max(V_X, V_B) ≤ β`, `|S_X − S_B| ≤ τ_S`,
+/// `|H_X − H_B| ≤ τ_H` (the hue difference of [`hsv_difference`]).
+///
+/// The ratio is taken both ways round because the reference may be the
+/// previous frame, where a shadow can arrive or leave.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowParams {
+    /// `α`: the darkest a shadow makes a surface (ratio of values).
+    pub min_ratio: f32,
+    /// `β`: the least a shadow darkens (below 1, so that noise is not a shadow).
+    pub max_ratio: f32,
+    /// `τ_S`: the largest saturation change of a shadow.
+    pub saturation: f32,
+    /// `τ_H`: the largest (saturation-weighted) hue change of a shadow.
+    pub hue: f32,
+}
+
+impl Default for ShadowParams {
+    fn default() -> Self {
+        ShadowParams {
+            min_ratio: 0.35,
+            max_ratio: 0.95,
+            saturation: 0.15,
+            hue: 0.04,
+        }
+    }
+}
+
+impl ShadowParams {
+    /// Whether the change from `b` to `a` (HSV pixels) is a cast shadow.
+    #[inline]
+    pub fn is_shadow(&self, a: [f32; 3], b: [f32; 3]) -> bool {
+        let (lo, hi) = if a[2] < b[2] { (a[2], b[2]) } else { (b[2], a[2]) };
+        if hi <= 0.0 {
+            return false;
+        }
+        let ratio = lo / hi;
+        let d = hsv_difference(a, b);
+        ratio >= self.min_ratio && ratio <= self.max_ratio && d[1] <= self.saturation && d[0] <= self.hue
+    }
+
+    fn validate(&self) -> Result<()> {
+        let ok = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
+        if ok(self.min_ratio)
+            && ok(self.max_ratio)
+            && self.min_ratio <= self.max_ratio
+            && ok(self.saturation)
+            && ok(self.hue)
+        {
+            Ok(())
+        } else {
+            Err(PerceptionError::InvalidInput(format!(
+                "ShadowParams: min_ratio ≤ max_ratio, saturation and hue must lie in [0, 1], got {self:?}"
+            )))
+        }
+    }
+}
+
 /// Parameters of the HSV background subtraction (Alg. 7, lines 7–9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForegroundParams {
@@ -73,6 +154,11 @@ pub struct ForegroundParams {
     pub thresholds: [f32; 3],
     /// How the channels combine.
     pub rule: ChannelRule,
+    /// How the saturation difference is measured.
+    pub saturation: SaturationDifference,
+    /// Cast-shadow suppression (`None`: every change above a threshold is
+    /// foreground, as Alg. 7 writes it).
+    pub shadows: Option<ShadowParams>,
 }
 
 impl Default for ForegroundParams {
@@ -80,13 +166,28 @@ impl Default for ForegroundParams {
         ForegroundParams {
             thresholds: [0.12, 0.15, 0.12],
             rule: ChannelRule::Any,
+            saturation: SaturationDifference::ValueWeighted,
+            shadows: Some(ShadowParams::default()),
         }
     }
 }
 
 impl ForegroundParams {
+    /// Alg. 7's thresholds and nothing else: absolute saturation difference,
+    /// no shadow suppression.
+    pub fn as_printed() -> Self {
+        ForegroundParams {
+            saturation: SaturationDifference::Absolute,
+            shadows: None,
+            ..Default::default()
+        }
+    }
+
     /// Checks the thresholds.
     pub fn validate(&self) -> Result<()> {
+        if let Some(s) = &self.shadows {
+            s.validate()?;
+        }
         if self.thresholds.iter().all(|t| t.is_finite() && *t > 0.0 && *t <= 1.0) {
             Ok(())
         } else {
@@ -95,6 +196,29 @@ impl ForegroundParams {
                 self.thresholds
             )))
         }
+    }
+
+    /// Which of the hue, saturation and value differences of frame pixel
+    /// `a` against reference pixel `b` (HSV) exceed their thresholds; none
+    /// where the change is a cast shadow ([`ShadowParams`]).
+    #[inline]
+    pub fn exceeded(&self, a: [f32; 3], b: [f32; 3]) -> [bool; 3] {
+        let mut d = hsv_difference(a, b);
+        if self.saturation == SaturationDifference::ValueWeighted {
+            d[1] *= (a[2].max(b[2]) / DARK_VALUE).min(1.0);
+        }
+        let t = self.thresholds;
+        let e = [d[0] > t[0], d[1] > t[1], d[2] > t[2]];
+        if e.iter().any(|&x| x) && self.shadows.is_some_and(|s| s.is_shadow(a, b)) {
+            return [false; 3];
+        }
+        e
+    }
+
+    /// Whether any channel of [`exceeded`](Self::exceeded) does.
+    #[inline]
+    pub fn is_foreground(&self, a: [f32; 3], b: [f32; 3]) -> bool {
+        self.exceeded(a, b).iter().any(|&x| x)
     }
 }
 
@@ -131,7 +255,6 @@ pub fn foreground(
             frame.width, frame.height
         )));
     }
-    let t = params.thresholds;
     let n = rect.area();
     let mut channel = [vec![false; n], vec![false; n], vec![false; n]];
     let mut any = vec![false; n];
@@ -139,10 +262,10 @@ pub fn foreground(
     for y in 0..rect.height {
         let row = ((rect.y0 + y) * frame.width + rect.x0) as usize;
         for x in 0..rect.width as usize {
-            let d = hsv_difference(frame.data[row + x], background.data[row + x]);
+            let e = params.exceeded(frame.data[row + x], background.data[row + x]);
             let i = y as usize * rect.width as usize + x;
             for c in 0..3 {
-                if d[c] > t[c] {
+                if e[c] {
                     channel[c][i] = true;
                     count[c] += 1;
                     any[i] = true;
@@ -190,7 +313,6 @@ pub fn foreground_rgb(
         return Ok(WindowMask { rect, data: m.data });
     }
     check_window(frame, reference, rect)?;
-    let t = params.thresholds;
     let (fr, rr) = (frame.as_raw(), reference.as_raw());
     let w = frame.width() as usize;
     let mut data = Vec::with_capacity(rect.area());
@@ -199,10 +321,7 @@ pub fn foreground_rgb(
             let i = 3 * (v * w + u);
             let (a, b) = ([fr[i], fr[i + 1], fr[i + 2]], [rr[i], rr[i + 1], rr[i + 2]]);
             // Identical pixels differ in no channel.
-            let on = a != b && {
-                let d = hsv_difference(super::hsv::rgb_to_hsv(a), super::hsv::rgb_to_hsv(b));
-                d[0] > t[0] || d[1] > t[1] || d[2] > t[2]
-            };
+            let on = a != b && params.is_foreground(super::hsv::rgb_to_hsv(a), super::hsv::rgb_to_hsv(b));
             data.push(on);
         }
     }
@@ -314,6 +433,7 @@ pub fn largest_blob(mask: &WindowMask) -> Option<Blob> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tracking::hsv::rgb_to_hsv;
 
     fn hsv(width: u32, height: u32, f: impl Fn(u32, u32) -> [f32; 3]) -> HsvImage {
         let mut data = Vec::new();
@@ -323,6 +443,55 @@ mod tests {
             }
         }
         HsvImage { width, height, data }
+    }
+
+    /// A surface darkened by a cast shadow (same hue and saturation, half
+    /// the value) is not foreground with suppression and is without it; a
+    /// dark arm over a bright table is foreground either way.
+    #[test]
+    fn cast_shadows_are_suppressed_and_the_arm_is_not() {
+        let wood = rgb_to_hsv([190, 140, 90]);
+        let shadowed = rgb_to_hsv([95, 70, 45]);
+        let arm = rgb_to_hsv([30, 32, 36]);
+        let p = ForegroundParams::default();
+        let printed = ForegroundParams::as_printed();
+        assert!(!p.is_foreground(shadowed, wood));
+        assert!(!p.is_foreground(wood, shadowed), "a shadow that leaves");
+        assert!(printed.is_foreground(shadowed, wood));
+        assert!(p.is_foreground(arm, wood) && printed.is_foreground(arm, wood));
+        // A change of colour at the same brightness is no shadow.
+        let green = rgb_to_hsv([90, 190, 90]);
+        assert!(p.is_foreground(green, wood));
+        // Darker than the shadow's least ratio: foreground.
+        let black = rgb_to_hsv([40, 30, 19]);
+        assert!(p.is_foreground(black, wood));
+    }
+
+    /// The saturation of a dark pixel swings with a few levels of noise; the
+    /// value-weighted difference ignores it, the absolute one does not.
+    #[test]
+    fn noisy_dark_pixels_are_not_foreground() {
+        let a = rgb_to_hsv([20, 16, 14]);
+        let b = rgb_to_hsv([18, 18, 17]);
+        assert!(hsv_difference(a, b)[1] > 0.15, "{a:?} {b:?}");
+        assert!(ForegroundParams::as_printed().is_foreground(a, b));
+        assert!(!ForegroundParams::default().is_foreground(a, b));
+        // A bright saturated change still is.
+        assert!(ForegroundParams::default().is_foreground(rgb_to_hsv([200, 60, 60]), rgb_to_hsv([200, 170, 160])));
+    }
+
+    #[test]
+    fn bad_shadow_settings_are_errors_naming_them() {
+        let p = ForegroundParams {
+            shadows: Some(ShadowParams {
+                min_ratio: 0.9,
+                max_ratio: 0.5,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("ShadowParams"), "{e}");
     }
 
     #[test]

@@ -46,6 +46,16 @@
 //!   one channel then finds only part of it (1091 of its 1688 pixels, in
 //!   our measurement), so the default takes a pixel that any channel finds
 //!   ([`foreground::ChannelRule::Any`]); the literal rule is a setting.
+//! * Line 7 on a real camera's frames: two changes that are not the
+//!   object's make `X − B` foreground where Alg. 7 as printed is applied to
+//!   noisy, shadowed frames (the thesis found plain background subtraction
+//!   insufficient on the real rig, Sec. 6.2.2.1). The arm's cast shadow
+//!   sweeping the table and the object is removed by Cucchiara et al.'s HSV
+//!   shadow test ([`foreground::ShadowParams`]); and the saturation of a
+//!   dark pixel (the arm, a shadowed surface), the ratio of two small noisy
+//!   numbers, is compared weighted by value
+//!   ([`foreground::SaturationDifference::ValueWeighted`]). Both are on by
+//!   default; [`foreground::ForegroundParams::as_printed`] is Alg. 7 alone.
 //! * Fig. 6.11 shows the back-projection convolved before the object is
 //!   localised; the convolution kernel here is the first frame's object
 //!   blob (also turned a step either way from the last frame's turn, for an

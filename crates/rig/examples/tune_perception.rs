@@ -1,0 +1,150 @@
+//! The sweep that chose perception's foreground and contact defaults, on the
+//! **tuning set** only (issue #14: thresholds are fixed on one seed range
+//! and scored on another with `afford score-perception`, whose default
+//! seeds 100..110 are the test set).
+//!
+//! Every trial is simulated once and perceived under each setting of the
+//! grid below; per setting and rig it prints the failures, the median
+//! segmentation IoU, the median final-position error and the share of
+//! contacts within ±3 frames, and writes every row to `<out>/sweep.csv`.
+//!
+//! ```text
+//! cargo run --release -p afford-rig --example tune_perception -- \
+//!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
+//!     [--sensors realistic] [--grid coarse|fine] [--out out/tune] [--threads 2]
+//! ```
+
+use std::io::Write;
+
+use afford_perception::perceive::PerceiveParams;
+use afford_perception::tracking::foreground::{ForegroundParams, ShadowParams};
+use afford_rig::perception_score::{csv_row, plan, score_trial_under, summarise, ScoreTrial, TrialScore, CSV_HEADER};
+use afford_sim::scene::{Scene, Sensors};
+use rayon::prelude::*;
+
+/// One setting of the grid: a name and the perception parameters.
+/// `coarse`: Alg. 7 as printed, the value-weighted saturation alone, and
+/// shadow suppression at two ratios and two hue tolerances, each at two
+/// contact jumps; `fine`: the shadow ratio between and around the coarse
+/// grid's best per rig, at the better hue tolerance and the smaller jump.
+fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
+    let with = |fg: ForegroundParams, relative_jump: f64| {
+        let mut p = PerceiveParams::default();
+        p.colour_tracking.foreground = fg;
+        p.contact.foreground = fg;
+        p.contact.relative_jump = relative_jump;
+        p
+    };
+    let shadow = |min_ratio: f32, hue: f32| ForegroundParams {
+        shadows: Some(ShadowParams {
+            min_ratio,
+            hue,
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let no_shadows = ForegroundParams {
+        shadows: None,
+        ..Default::default()
+    };
+    if which == "fine" {
+        let mut out = vec![("no shadows, jump 1.0".into(), with(no_shadows, 1.0))];
+        for min_ratio in [0.30, 0.35, 0.45] {
+            out.push((
+                format!("shadow a {min_ratio:.2} h 0.04, jump 1.0"),
+                with(shadow(min_ratio, 0.04), 1.0),
+            ));
+        }
+        out.push(("shadow a 0.30 h 0.04, jump 0.8".into(), with(shadow(0.30, 0.04), 0.8)));
+        return out;
+    }
+    vec![
+        ("as printed, jump 1.5".into(), with(ForegroundParams::as_printed(), 1.5)),
+        ("no shadows, jump 1.5".into(), with(no_shadows, 1.5)),
+        ("shadow a 0.30 h 0.08, jump 1.5".into(), with(shadow(0.30, 0.08), 1.5)),
+        ("shadow a 0.30 h 0.04, jump 1.5".into(), with(shadow(0.30, 0.04), 1.5)),
+        ("shadow a 0.45 h 0.08, jump 1.5".into(), with(shadow(0.45, 0.08), 1.5)),
+        ("shadow a 0.45 h 0.04, jump 1.5".into(), with(shadow(0.45, 0.04), 1.5)),
+        ("shadow a 0.30 h 0.08, jump 1.0".into(), with(shadow(0.30, 0.08), 1.0)),
+        ("shadow a 0.45 h 0.04, jump 1.0".into(), with(shadow(0.45, 0.04), 1.0)),
+    ]
+}
+
+fn parse_range(s: &str) -> Vec<u64> {
+    match s.split_once("..") {
+        Some((a, b)) => (a.parse().expect("seed")..b.parse().expect("seed")).collect(),
+        None => s.split(',').map(|x| x.parse().expect("seed")).collect(),
+    }
+}
+
+fn main() {
+    let mut scenes = Vec::new();
+    let mut seeds = parse_range("0..5");
+    let mut size = (320, 240);
+    let mut sensors = Sensors::Realistic;
+    let mut out = std::path::PathBuf::from("out/tune");
+    let mut threads = 0;
+    let mut objects: Option<Vec<String>> = None;
+    let mut which = String::from("coarse");
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut v = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
+        match a.as_str() {
+            "--scene" => scenes.push(v()),
+            "--seeds" => seeds = parse_range(&v()),
+            "--video-size" => {
+                let s = v();
+                let (w, h) = s.split_once('x').expect("WIDTHxHEIGHT");
+                size = (w.parse().expect("width"), h.parse().expect("height"));
+            }
+            "--sensors" => sensors = Sensors::parse(&v()).expect("realistic or ideal"),
+            "--out" => out = v().into(),
+            "--threads" => threads = v().parse().expect("threads"),
+            "--grid" => which = v(),
+            "--objects" => objects = Some(v().split(',').map(String::from).collect()),
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    if scenes.is_empty() {
+        scenes = vec!["scenes/katana.toml".into(), "scenes/kuka.toml".into()];
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .expect("thread pool");
+    std::fs::create_dir_all(&out).expect("output folder");
+    let grid = grid(&which);
+    let settings: Vec<PerceiveParams> = grid.iter().map(|(_, p)| *p).collect();
+    let mut csv = std::fs::File::create(out.join("sweep.csv")).expect("sweep.csv");
+    writeln!(csv, "setting,{CSV_HEADER}").unwrap();
+    for path in &scenes {
+        let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        scene.sensors = sensors;
+        let mut trials: Vec<ScoreTrial> = plan(&scene, &seeds).expect("plan");
+        if let Some(o) = &objects {
+            trials.retain(|t| o.contains(&t.object));
+        }
+        eprintln!("{}: {} trials × {} settings", scene.name, trials.len(), grid.len());
+        let rows: Vec<Vec<TrialScore>> = trials
+            .par_iter()
+            .map(|t| score_trial_under(&scene, t, Some(size), &settings).expect("trial"))
+            .collect();
+        for (k, (name, _)) in grid.iter().enumerate() {
+            let col: Vec<TrialScore> = rows.iter().map(|r| r[k].clone()).collect();
+            for r in &col {
+                writeln!(csv, "\"{name}\",{}", csv_row(r)).unwrap();
+            }
+            let s = summarise(&col);
+            println!(
+                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
+                scene.name,
+                name,
+                s.failures,
+                s.trials,
+                s.iou_median.unwrap_or(f64::NAN),
+                100.0 * s.final_median.unwrap_or(f64::NAN),
+                100.0 * s.contact_within_3.unwrap_or(f64::NAN),
+            );
+        }
+    }
+}
