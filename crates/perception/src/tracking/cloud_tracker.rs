@@ -152,6 +152,33 @@ pub struct CloudTrackParams {
     pub normal_radius: f64,
     /// The object is lost in a frame with fewer ICP inliers than this.
     pub min_inliers: usize,
+    /// Weight of the visibility term of a fit's quality: the fraction of
+    /// the registered model's points through which the camera sees
+    /// something further away (a model point in free space) is subtracted,
+    /// times this, from the fit's score per gated point.
+    pub visibility_weight: f64,
+    /// A model point is in free space when the depth observed at its pixel
+    /// lies more than this behind it (m).
+    pub visibility_tolerance: f64,
+    /// A frame whose fit's quality (score per gated point less the
+    /// visibility term) is below this is doubtful: the pose is searched
+    /// again globally (see [`Self::global_tilts`]).
+    pub doubtful_below: f64,
+    /// The global search starts ICP from the current pose turned by each of
+    /// these angles (degrees, 0 = the current pose) about eight horizontal
+    /// axes 45° apart, the model resting on the table beside the observed
+    /// points; an angle ≥ 180 is tried about four axes only.
+    pub global_tilts: [f64; 5],
+    /// Among the global search's fits whose quality is within this of the
+    /// best (a box looks the same turned 180°), the one nearest in angle to
+    /// the predicted orientation wins.
+    pub global_margin: f64,
+    /// The global search gates frame points within the model's radius plus
+    /// this of the predicted centroid (m).
+    pub global_gate: f64,
+    /// At most one global search per this many frames while the fit stays
+    /// doubtful (a lost fit is always searched).
+    pub global_every: usize,
 }
 
 impl Default for CloudTrackParams {
@@ -180,6 +207,13 @@ impl Default for CloudTrackParams {
             model_voxel: 0.005,
             normal_radius: 0.015,
             min_inliers: 30,
+            visibility_weight: 1.0,
+            visibility_tolerance: 0.015,
+            doubtful_below: 0.7,
+            global_tilts: [0.0, 45.0, 90.0, 135.0, 180.0],
+            global_margin: 0.05,
+            global_gate: 0.08,
+            global_every: 5,
         }
     }
 }
@@ -200,6 +234,8 @@ impl CloudTrackParams {
             ("constrained", self.constrained),
             ("model_voxel", self.model_voxel),
             ("normal_radius", self.normal_radius),
+            ("visibility_tolerance", self.visibility_tolerance),
+            ("global_gate", self.global_gate),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(PerceptionError::InvalidInput(format!(
@@ -212,17 +248,24 @@ impl CloudTrackParams {
             self.hypothesis_below,
             self.support_weight,
             self.support_slack,
+            self.visibility_weight,
+            self.doubtful_below,
+            self.global_margin,
         ]
         .iter()
         .all(|v| v.is_finite() && *v >= 0.0);
         let angles_ok = self
             .hypothesis_angles
             .iter()
-            .all(|a| a.is_finite() && (0.0..=90.0).contains(a));
+            .all(|a| a.is_finite() && (0.0..=90.0).contains(a))
+            && self
+                .global_tilts
+                .iter()
+                .all(|a| a.is_finite() && (0.0..=180.0).contains(a));
         if !(non_negative && angles_ok) {
             return Err(PerceptionError::InvalidInput(format!(
-                "CloudTrackParams: hypothesis_margin, hypothesis_below, support_weight and support_slack must be finite and ≥ 0 and hypothesis_angles in [0, 90]°, got {}, {}, {}, {} and {:?}",
-                self.hypothesis_margin, self.hypothesis_below, self.support_weight, self.support_slack, self.hypothesis_angles
+                "CloudTrackParams: hypothesis_margin, hypothesis_below, support_weight, support_slack, visibility_weight, doubtful_below and global_margin must be finite and ≥ 0, hypothesis_angles in [0, 90]° and global_tilts in [0, 180]°, got {}, {}, {}, {}, {}, {}, {}, {:?} and {:?}",
+                self.hypothesis_margin, self.hypothesis_below, self.support_weight, self.support_slack, self.visibility_weight, self.doubtful_below, self.global_margin, self.hypothesis_angles, self.global_tilts
             )));
         }
         if !(self.angular_gain.is_finite() && (0.0..=1.0).contains(&self.angular_gain)) {
@@ -231,10 +274,11 @@ impl CloudTrackParams {
                 self.angular_gain
             )));
         }
-        if self.iterations == 0 || self.min_inliers == 0 || self.max_points < self.min_inliers {
+        if self.iterations == 0 || self.min_inliers == 0 || self.max_points < self.min_inliers || self.global_every == 0
+        {
             return Err(PerceptionError::InvalidInput(format!(
-                "CloudTrackParams: iterations and min_inliers must be ≥ 1 and max_points ≥ min_inliers, got {}, {}, {}",
-                self.iterations, self.min_inliers, self.max_points
+                "CloudTrackParams: iterations, min_inliers and global_every must be ≥ 1 and max_points ≥ min_inliers, got {}, {}, {}, {}",
+                self.iterations, self.min_inliers, self.global_every, self.max_points
             )));
         }
         let n = self.table.normal;
@@ -392,6 +436,8 @@ struct Fit {
     plane: Matrix3<f64>,
     /// Σ over the final pairs of 1 − d²/inlier_distance².
     score: f64,
+    /// The score per gated point less the visibility term.
+    quality: f64,
 }
 
 /// Thins points to one (the mean) per voxel of side `voxel`.
@@ -583,13 +629,229 @@ pub fn track_cloud(
     let mut iterations = Vec::with_capacity(frames.len());
     let mut points = Vec::with_capacity(frames.len());
     let mut gated: Vec<[f64; 3]> = Vec::new();
+    let mut wide: Vec<[f64; 3]> = Vec::new();
     // Point-to-plane information Σ n·nᵀ of the last frame's final pairs.
     let mut info = Matrix3::<f64>::identity();
+    let (fx, fy, cx, cy) = (k.fx as f64, k.fy as f64, k.cx as f64, k.cy as f64);
+    let [r0, r1, r2, _] = cam;
+    let eye_v = Vector3::from(eye);
+    // Rows of the table-to-camera rotation (the camera axes in the table frame).
+    let cam_axes = [0, 1, 2].map(|c| Vector3::new(cam[0][c], cam[1][c], cam[2][c]));
+    // The frame points above the table, below `top` (height, m) and within
+    // `reach` of `c`, read over the pixels whose rays can reach that ball.
+    let gate_points = |depth: &DepthImage, c: [f64; 3], reach: f64, top: f64, out: &mut Vec<[f64; 3]>| {
+        out.clear();
+        let zc: f64 = (0..3).map(|a| (c[a] - eye[a]) * axis[a]).sum();
+        let (ur, vr) = match table_to_pixel(c, k, camera_to_table) {
+            Some([pu, pv]) if zc > reach => {
+                // The sphere's image lies within f·R/√(z² − R²) of the
+                // projected centre, times the off-axis stretch.
+                let stretch = 1.0 + ((pu - cx) / fx).powi(2) + ((pv - cy) / fy).powi(2);
+                let r = reach / (zc * zc - reach * reach).sqrt() * stretch;
+                let (ru, rv) = (fx * r + 1.0, fy * r + 1.0);
+                let clip = |x: f64, n: u32| x.clamp(0.0, n as f64) as u32;
+                (
+                    clip((pu - ru).floor(), k.width)..clip((pu + ru).ceil() + 1.0, k.width),
+                    clip((pv - rv).floor(), k.height)..clip((pv + rv).ceil() + 1.0, k.height),
+                )
+            }
+            _ => (0..k.width, 0..k.height),
+        };
+        // Depth range of the gate along the optical axis.
+        let (zmin, zmax) = (zc - reach, zc + reach);
+        for v in vr {
+            let row = (v * k.width) as usize;
+            let y = (v as f64 - cy) / fy;
+            for u in ur.clone() {
+                let z = depth.data[row + u as usize] as f64;
+                // NaN fails both comparisons.
+                if !(z >= zmin && z <= zmax && z > 0.0) {
+                    continue;
+                }
+                let x = (u as f64 - cx) / fx * z;
+                let yz = y * z;
+                let p = [
+                    r0[0] * x + r0[1] * yz + r0[2] * z + r0[3],
+                    r1[0] * x + r1[1] * yz + r1[2] * z + r1[3],
+                    r2[0] * x + r2[1] * yz + r2[2] * z + r2[3],
+                ];
+                let height = tn[0] * p[0] + tn[1] * p[1] + tn[2] * p[2] - params.table.offset;
+                let d2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+                if height >= params.min_height && height <= top && d2 <= reach * reach {
+                    out.push(p);
+                }
+            }
+        }
+        if out.len() > params.max_points {
+            let (n, m) = (out.len(), params.max_points);
+            for j in 0..m {
+                out[j] = out[j * n / m];
+            }
+            out.truncate(m);
+        }
+    };
+    // The fraction of the model's points, registered at (rot, t), through
+    // which the camera sees something more than `visibility_tolerance`
+    // further away: model in free space (a fit floating above the object,
+    // turned the wrong way, or on the arm). Pixels without depth tell
+    // nothing.
+    let free_space = |depth: &DepthImage, rot: &UnitQuaternion<f64>, t: &[f64; 3]| -> f64 {
+        let centre = s + Vector3::from(*t);
+        let (mut seen, mut through) = (0usize, 0usize);
+        for m in &tree.points {
+            let d = rot * (Vector3::from(*m) - s) + centre - eye_v;
+            let z = cam_axes[2].dot(&d);
+            if z <= 0.0 {
+                continue;
+            }
+            let u = (fx * cam_axes[0].dot(&d) / z + cx).round();
+            let v = (fy * cam_axes[1].dot(&d) / z + cy).round();
+            if !(u >= 0.0 && v >= 0.0 && u < k.width as f64 && v < k.height as f64) {
+                continue;
+            }
+            let obs = depth.data[v as usize * k.width as usize + u as usize] as f64;
+            if !(obs > 0.0) {
+                continue;
+            }
+            seen += 1;
+            if obs > z + params.visibility_tolerance {
+                through += 1;
+            }
+        }
+        if seen == 0 {
+            0.0
+        } else {
+            through as f64 / seen as f64
+        }
+    };
+    // Trimmed, Huber-weighted point-to-plane ICP over the 6-DoF pose of the
+    // frame points `pts`, linearised about the current estimate (rotation
+    // vector ω about the current centroid s + t, translation δ), pairs
+    // within √max_d2.
+    let icp = |pts: &[[f64; 3]], mut rot: UnitQuaternion<f64>, mut t: [f64; 3], max_d2: f64, iterations: usize| {
+        let (mut count, mut resid, mut score) = (0usize, 0.0f64, 0.0f64);
+        let mut plane = Matrix3::<f64>::zeros();
+        let w = params.point_weight;
+        let mut used = 0;
+        for _ in 0..iterations {
+            used += 1;
+            let tv = Vector3::from(t);
+            let centre = s + tv;
+            let rinv = rot.inverse();
+            let mut a = Matrix6::<f64>::zeros();
+            let mut plane_info = Matrix3::<f64>::zeros();
+            let mut b = Vector6::<f64>::zeros();
+            count = 0;
+            resid = 0.0;
+            score = 0.0;
+            for q in pts {
+                let qv = Vector3::from(*q);
+                let local = rinv * (qv - centre) + s;
+                let (d2, j) = tree.nearest([local[0], local[1], local[2]], max_d2);
+                let Some(j) = j else { continue };
+                let mp = Vector3::from(tree.points[j]);
+                let pw = rot * (mp - s) + centre;
+                let nw = rot * Vector3::from(normal[j]);
+                let e = qv - pw;
+                let lever = pw - centre;
+                let r = nw.dot(&e);
+                // Huber weight of the point-to-plane residual.
+                let hw = if r.abs() <= params.huber {
+                    1.0
+                } else {
+                    params.huber / r.abs()
+                };
+                let lc = lever.cross(&nw);
+                let jp = Vector6::new(lc[0], lc[1], lc[2], nw[0], nw[1], nw[2]);
+                a += jp * jp.transpose() * hw;
+                b += jp * (r * hw);
+                for ax in 0..3 {
+                    let mut unit = Vector3::zeros();
+                    unit[ax] = 1.0;
+                    let lc = lever.cross(&unit);
+                    let jq = Vector6::new(lc[0], lc[1], lc[2], unit[0], unit[1], unit[2]);
+                    a += jq * jq.transpose() * w;
+                    b += jq * (e[ax] * w);
+                }
+                plane_info += nw * nw.transpose();
+                count += 1;
+                resid += d2.sqrt();
+                score += 1.0 - d2 / max_d2;
+            }
+            if count < params.min_inliers {
+                break;
+            }
+            resid /= count as f64;
+            plane = plane_info;
+            // Support: the model's lowest point rests on the table (the
+            // pushed object stays on it), weighted per inlier.
+            if params.support_weight > 0.0 {
+                let low = tree
+                    .points
+                    .iter()
+                    .map(|m| rot * (Vector3::from(*m) - s) + centre)
+                    .min_by(|x, y| height_of(x).total_cmp(&height_of(y)));
+                // One-sided beyond a slack: it pulls a model that floats
+                // above the table (a toppled box registered a face too
+                // high) down, and leaves a pivoting one alone.
+                if let Some(low) = low.filter(|l| height_of(l) > params.support_slack) {
+                    let nt = Vector3::from(tn);
+                    let lever = low - centre;
+                    let lc = lever.cross(&nt);
+                    let js = Vector6::new(lc[0], lc[1], lc[2], nt[0], nt[1], nt[2]);
+                    let ws = params.support_weight * count as f64;
+                    a += js * js.transpose() * ws;
+                    b += js * ((params.support_slack - height_of(&low)) * ws);
+                }
+            }
+            // Damping of the rotation: it stays put where no visible
+            // surface turns it (a ball; a cylinder about its axis).
+            for ax in 0..3 {
+                a[(ax, ax)] += params.rotation_damping * count as f64;
+            }
+            let Some(step) = a.cholesky().map(|ch| ch.solve(&b)) else {
+                break;
+            };
+            let omega = Vector3::new(step[0], step[1], step[2]);
+            let delta = Vector3::new(step[3], step[4], step[5]);
+            rot = UnitQuaternion::from_scaled_axis(omega) * rot;
+            for ax in 0..3 {
+                t[ax] += delta[ax];
+            }
+            if delta.norm() < params.tolerance && omega.norm() * radius < params.tolerance {
+                break;
+            }
+        }
+        Fit {
+            rot,
+            t,
+            count,
+            resid,
+            used,
+            plane,
+            score,
+            quality: f64::NEG_INFINITY,
+        }
+    };
+    // A fit's quality: its score per gated point less the visibility term;
+    // −∞ for a fit with too few inliers.
+    let rate = |mut fit: Fit, depth: &DepthImage, n: usize| {
+        fit.quality = if fit.count >= params.min_inliers {
+            fit.score / n.max(1) as f64 - params.visibility_weight * free_space(depth, &fit.rot, &fit.t)
+        } else {
+            f64::NEG_INFINITY
+        };
+        fit
+    };
+    // The frame of the last global search, and the first frame whose
+    // prediction may use the motion since the previous frame.
+    let mut last_global: Option<usize> = None;
+    let mut motion_from = 0usize;
     for (i, f) in frames.iter().enumerate() {
         // Constant-velocity prediction along the constrained directions.
         let mut t = match translations.len() {
             0 => [0.0; 3],
-            1 => translations[0],
+            l if l < motion_from + 2 => translations[l - 1],
             l => {
                 let v = Vector3::from([0, 1, 2].map(|a| translations[l - 1][a] - translations[l - 2][a]));
                 let e = info.symmetric_eigen();
@@ -607,12 +869,13 @@ pub fn track_cloud(
         // Constant angular velocity, scaled by `angular_gain`.
         let mut rot = match rotations.len() {
             0 => UnitQuaternion::identity(),
-            1 => rotations[0],
+            l if l < motion_from + 2 => rotations[l - 1],
             l => {
                 let step = rotations[l - 1] * rotations[l - 2].inverse();
                 UnitQuaternion::from_scaled_axis(step.scaled_axis() * params.angular_gain) * rotations[l - 1]
             }
         };
+        let (rot_pred, t_pred) = (rot, t);
         let tv = Vector3::from(t);
         let cv = rot * (mcv - s) + s + tv;
         let c = [cv[0], cv[1], cv[2]];
@@ -622,181 +885,17 @@ pub fn track_cloud(
             .iter()
             .map(|m| height_of(&(rot * (Vector3::from(*m) - s) + s + tv)))
             .fold(f64::NEG_INFINITY, f64::max);
-        // Table removal and the gate, in the table frame, over the pixels
-        // whose rays can reach the gate: a square around the gate's image.
-        gated.clear();
-        let zc: f64 = (0..3).map(|a| (c[a] - eye[a]) * axis[a]).sum();
-        let (ur, vr) = match table_to_pixel(c, k, camera_to_table) {
-            Some([pu, pv]) if zc > reach => {
-                // The sphere's image lies within f·R/√(z² − R²) of the
-                // projected centre, times the off-axis stretch.
-                let stretch =
-                    1.0 + ((pu - k.cx as f64) / k.fx as f64).powi(2) + ((pv - k.cy as f64) / k.fy as f64).powi(2);
-                let r = reach / (zc * zc - reach * reach).sqrt() * stretch;
-                let (ru, rv) = (k.fx as f64 * r + 1.0, k.fy as f64 * r + 1.0);
-                let clip = |x: f64, n: u32| x.clamp(0.0, n as f64) as u32;
-                (
-                    clip((pu - ru).floor(), k.width)..clip((pu + ru).ceil() + 1.0, k.width),
-                    clip((pv - rv).floor(), k.height)..clip((pv + rv).ceil() + 1.0, k.height),
-                )
-            }
-            _ => (0..k.width, 0..k.height),
-        };
-        // Depth range of the gate along the optical axis.
-        let (zmin, zmax) = (zc - reach, zc + reach);
-        let (fx, fy, cx, cy) = (k.fx as f64, k.fy as f64, k.cx as f64, k.cy as f64);
-        let [r0, r1, r2, _] = cam;
-        for v in vr {
-            let row = (v * k.width) as usize;
-            let y = (v as f64 - cy) / fy;
-            for u in ur.clone() {
-                let z = f.depth.data[row + u as usize] as f64;
-                // NaN fails both comparisons.
-                if !(z >= zmin && z <= zmax && z > 0.0) {
-                    continue;
-                }
-                let x = (u as f64 - cx) / fx * z;
-                let yz = y * z;
-                let p = [
-                    r0[0] * x + r0[1] * yz + r0[2] * z + r0[3],
-                    r1[0] * x + r1[1] * yz + r1[2] * z + r1[3],
-                    r2[0] * x + r2[1] * yz + r2[2] * z + r2[3],
-                ];
-                let height = tn[0] * p[0] + tn[1] * p[1] + tn[2] * p[2] - params.table.offset;
-                let d2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
-                if height >= params.min_height && height <= top_now + params.top_margin && d2 <= reach * reach {
-                    gated.push(p);
-                }
-            }
-        }
-        if gated.len() > params.max_points {
-            let (n, m) = (gated.len(), params.max_points);
-            for j in 0..m {
-                gated[j] = gated[j * n / m];
-            }
-            gated.truncate(m);
-        }
-        // Trimmed, Huber-weighted point-to-plane ICP over the 6-DoF pose,
-        // linearised about the current estimate (rotation vector ω about
-        // the current centroid s + t, translation δ).
-        let icp = |mut rot: UnitQuaternion<f64>, mut t: [f64; 3]| {
-            let (mut count, mut resid, mut score) = (0usize, 0.0f64, 0.0f64);
-            let mut plane = Matrix3::<f64>::zeros();
-            let w = params.point_weight;
-            let mut used = 0;
-            for _ in 0..params.iterations {
-                used += 1;
-                let tv = Vector3::from(t);
-                let centre = s + tv;
-                let rinv = rot.inverse();
-                let mut a = Matrix6::<f64>::zeros();
-                let mut plane_info = Matrix3::<f64>::zeros();
-                let mut b = Vector6::<f64>::zeros();
-                count = 0;
-                resid = 0.0;
-                score = 0.0;
-                for q in &gated {
-                    let qv = Vector3::from(*q);
-                    let local = rinv * (qv - centre) + s;
-                    let (d2, j) = tree.nearest([local[0], local[1], local[2]], max_d2);
-                    let Some(j) = j else { continue };
-                    let mp = Vector3::from(tree.points[j]);
-                    let pw = rot * (mp - s) + centre;
-                    let nw = rot * Vector3::from(normal[j]);
-                    let e = qv - pw;
-                    let lever = pw - centre;
-                    let r = nw.dot(&e);
-                    // Huber weight of the point-to-plane residual.
-                    let hw = if r.abs() <= params.huber {
-                        1.0
-                    } else {
-                        params.huber / r.abs()
-                    };
-                    let jp = Vector6::new(
-                        lever.cross(&nw)[0],
-                        lever.cross(&nw)[1],
-                        lever.cross(&nw)[2],
-                        nw[0],
-                        nw[1],
-                        nw[2],
-                    );
-                    a += jp * jp.transpose() * hw;
-                    b += jp * (r * hw);
-                    for ax in 0..3 {
-                        let mut unit = Vector3::zeros();
-                        unit[ax] = 1.0;
-                        let lc = lever.cross(&unit);
-                        let jq = Vector6::new(lc[0], lc[1], lc[2], unit[0], unit[1], unit[2]);
-                        a += jq * jq.transpose() * w;
-                        b += jq * (e[ax] * w);
-                    }
-                    plane_info += nw * nw.transpose();
-                    count += 1;
-                    resid += d2.sqrt();
-                    score += 1.0 - d2 / max_d2;
-                }
-                if count < params.min_inliers {
-                    break;
-                }
-                resid /= count as f64;
-                plane = plane_info;
-                // Support: the model's lowest point rests on the table (the
-                // pushed object stays on it), weighted per inlier.
-                if params.support_weight > 0.0 {
-                    let low = tree
-                        .points
-                        .iter()
-                        .map(|m| rot * (Vector3::from(*m) - s) + centre)
-                        .min_by(|x, y| height_of(x).total_cmp(&height_of(y)));
-                    // One-sided beyond a slack: it pulls a model that floats
-                    // above the table (a toppled box registered a face too
-                    // high) down, and leaves a pivoting one alone.
-                    if let Some(low) = low.filter(|l| height_of(l) > params.support_slack) {
-                        let nt = Vector3::from(tn);
-                        let lever = low - centre;
-                        let lc = lever.cross(&nt);
-                        let js = Vector6::new(lc[0], lc[1], lc[2], nt[0], nt[1], nt[2]);
-                        let ws = params.support_weight * count as f64;
-                        a += js * js.transpose() * ws;
-                        b += js * ((params.support_slack - height_of(&low)) * ws);
-                    }
-                }
-                // Damping of the rotation: it stays put where no visible
-                // surface turns it (a ball; a cylinder about its axis).
-                for ax in 0..3 {
-                    a[(ax, ax)] += params.rotation_damping * count as f64;
-                }
-                let Some(step) = a.cholesky().map(|ch| ch.solve(&b)) else {
-                    break;
-                };
-                let omega = Vector3::new(step[0], step[1], step[2]);
-                let delta = Vector3::new(step[3], step[4], step[5]);
-                rot = UnitQuaternion::from_scaled_axis(omega) * rot;
-                for ax in 0..3 {
-                    t[ax] += delta[ax];
-                }
-                if delta.norm() < params.tolerance && omega.norm() * radius < params.tolerance {
-                    break;
-                }
-            }
-            Fit {
-                rot,
-                t,
-                count,
-                resid,
-                used,
-                plane,
-                score,
-            }
-        };
+        // Table removal and the gate, in the table frame.
+        gate_points(f.depth, c, reach, top_now + params.top_margin, &mut gated);
+        let n_gated = gated.len();
         // From the prediction, and — a toppling box turns faster than ICP
         // follows from one frame's start — from the prediction turned by
         // each of `hypothesis_angles` either way about the table's two
-        // horizontal axes; the fit with the highest score wins (the
+        // horizontal axes; the fit of the highest quality wins (the
         // prediction unless another beats it by `hypothesis_margin`).
-        let mut best = icp(rot, t);
-        let base = best.score;
-        let poor = base < params.hypothesis_below * gated.len() as f64;
+        let mut best = rate(icp(&gated, rot, t, max_d2, params.iterations), f.depth, n_gated);
+        let base = best.quality;
+        let poor = best.score < params.hypothesis_below * n_gated as f64;
         for &deg in params.hypothesis_angles.iter().filter(|_| poor) {
             if deg <= 0.0 {
                 continue;
@@ -805,11 +904,100 @@ pub fn track_cloud(
                 for sign in [1.0, -1.0] {
                     let mut ax = Vector3::zeros();
                     ax[axis_k] = sign * deg.to_radians();
-                    let fit = icp(UnitQuaternion::from_scaled_axis(ax) * rot, t);
-                    if fit.count >= params.min_inliers
-                        && fit.score > best.score.max(base * (1.0 + params.hypothesis_margin))
-                    {
+                    let fit = rate(
+                        icp(
+                            &gated,
+                            UnitQuaternion::from_scaled_axis(ax) * rot,
+                            t,
+                            max_d2,
+                            params.iterations,
+                        ),
+                        f.depth,
+                        n_gated,
+                    );
+                    if fit.quality > best.quality.max(base + params.hypothesis_margin) {
                         best = fit;
+                    }
+                }
+            }
+        }
+        // A doubtful or lost fit: a global search over orientations about
+        // the observed object, within a wider gate.
+        let lost = best.count < params.min_inliers;
+        let due = last_global.is_none_or(|g| i >= g + params.global_every);
+        if lost || (best.quality < params.doubtful_below && due) {
+            last_global = Some(i);
+            // Points up to the height the model can reach in any pose.
+            gate_points(
+                f.depth,
+                c,
+                radius + params.global_gate,
+                height_of(&cv).max(0.0) + 2.0 * radius,
+                &mut wide,
+            );
+            let n_wide = wide.len();
+            let mut starts = vec![(best.rot, best.t), (rot_pred, t_pred)];
+            let nt = Vector3::from(tn);
+            // Two horizontal unit vectors of the table.
+            let e0 = if nt[0].abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+            let h0 = (e0 - nt * nt.dot(&e0)).normalize();
+            let h1 = nt.cross(&h0);
+            for &deg in &params.global_tilts {
+                let dirs = if deg <= 0.0 {
+                    1
+                } else if deg >= 180.0 {
+                    4
+                } else {
+                    8
+                };
+                for d in 0..dirs {
+                    let phi = d as f64 * std::f64::consts::FRAC_PI_4;
+                    let ax = h0 * phi.cos() + h1 * phi.sin();
+                    let r = UnitQuaternion::from_scaled_axis(ax * deg.to_radians()) * rot_pred;
+                    // Rest the turned model on the table, its centroid over
+                    // the mean of the points it can reach.
+                    let rel: Vec<Vector3<f64>> = tree.points.iter().map(|m| r * (Vector3::from(*m) - s)).collect();
+                    let low = rel.iter().map(|p| nt.dot(p)).fold(f64::INFINITY, f64::min);
+                    let high = rel.iter().map(|p| nt.dot(p)).fold(f64::NEG_INFINITY, f64::max);
+                    let under: Vec<&[f64; 3]> = wide
+                        .iter()
+                        .filter(|p| height_of(&Vector3::from(**p)) <= high - low + params.top_margin)
+                        .collect();
+                    if under.is_empty() {
+                        continue;
+                    }
+                    let m = under.iter().fold(Vector3::zeros(), |acc, p| acc + Vector3::from(**p)) / under.len() as f64;
+                    // The centroid: over the points' mean, at the height
+                    // that puts the lowest model point on the table.
+                    let centre = m - nt * height_of(&m) + nt * (-low);
+                    let tc = centre - s;
+                    starts.push((r, [tc[0], tc[1], tc[2]]));
+                }
+            }
+            let coarse = (2.5 * params.inlier_distance).powi(2);
+            let fits: Vec<Fit> = starts
+                .into_iter()
+                .map(|(r, tt)| {
+                    let rough = icp(&wide, r, tt, coarse, params.iterations / 2 + 1);
+                    rate(
+                        icp(&wide, rough.rot, rough.t, max_d2, params.iterations),
+                        f.depth,
+                        n_wide,
+                    )
+                })
+                .collect();
+            let top = fits.iter().map(|f| f.quality).fold(f64::NEG_INFINITY, f64::max);
+            if top.is_finite() {
+                // Near-equal fits (a box turned 180° looks the same): the
+                // one continuous with the tracked motion.
+                let chosen = fits
+                    .into_iter()
+                    .filter(|f| f.quality >= top - params.global_margin)
+                    .min_by(|a, b| rot_pred.angle_to(&a.rot).total_cmp(&rot_pred.angle_to(&b.rot)));
+                if let Some(g) = chosen {
+                    if lost || g.quality > best.quality {
+                        best = g;
+                        motion_from = i + 1;
                     }
                 }
             }
@@ -831,9 +1019,10 @@ pub fn track_cloud(
         if count < params.min_inliers {
             return Err(PerceptionError::NoObject {
                 reason: format!(
-                    "cloud tracker lost the object at frame {i}: {count} ICP inliers < min_inliers {} ({} points in the gate)",
+                    "cloud tracker lost the object at frame {i}: {count} ICP inliers < min_inliers {} ({} points in the gate, {} in the global search's)",
                     params.min_inliers,
-                    gated.len()
+                    n_gated,
+                    wide.len()
                 ),
             });
         }
