@@ -176,6 +176,11 @@ pub struct CloudTrackParams {
     /// The global search gates frame points within the model's radius plus
     /// this of the predicted centroid (m).
     pub global_gate: f64,
+    /// A fit whose lowest model point lies more than this above or below
+    /// the table (m; a pushed object stays on the table, or pivots on it
+    /// as it topples) loses quality in proportion: 1 per this distance in
+    /// excess.
+    pub support_tolerance: f64,
     /// At most one global search per this many frames while the fit stays
     /// doubtful (a lost fit is always searched).
     pub global_every: usize,
@@ -214,6 +219,7 @@ impl Default for CloudTrackParams {
             global_margin: 0.05,
             global_gate: 0.08,
             global_every: 5,
+            support_tolerance: 0.02,
         }
     }
 }
@@ -236,6 +242,7 @@ impl CloudTrackParams {
             ("normal_radius", self.normal_radius),
             ("visibility_tolerance", self.visibility_tolerance),
             ("global_gate", self.global_gate),
+            ("support_tolerance", self.support_tolerance),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(PerceptionError::InvalidInput(format!(
@@ -321,8 +328,17 @@ pub struct CloudTracking {
     pub inliers: Vec<usize>,
     /// Mean inlier distance per frame (m).
     pub residuals: Vec<f64>,
-    /// ICP iterations per frame.
+    /// ICP iterations per frame (of the fit kept).
     pub iterations: Vec<usize>,
+    /// The kept fit's quality per frame: the ICP score per gated point
+    /// (Σ 1 − d²/inlier_distance² over the pairs, about 0.9 for a good
+    /// fit) less the visibility and support terms
+    /// ([`CloudTrackParams::visibility_weight`],
+    /// [`CloudTrackParams::support_tolerance`]).
+    pub quality: Vec<f64>,
+    /// The frames in which the pose was searched globally
+    /// ([`CloudTrackParams::global_tilts`]).
+    pub global_searches: Vec<usize>,
 }
 
 /// A static 3-d tree over points for nearest-neighbour queries.
@@ -837,7 +853,14 @@ pub fn track_cloud(
     // −∞ for a fit with too few inliers.
     let rate = |mut fit: Fit, depth: &DepthImage, n: usize| {
         fit.quality = if fit.count >= params.min_inliers {
-            fit.score / n.max(1) as f64 - params.visibility_weight * free_space(depth, &fit.rot, &fit.t)
+            let centre = s + Vector3::from(fit.t);
+            let low = tree
+                .points
+                .iter()
+                .map(|m| height_of(&(fit.rot * (Vector3::from(*m) - s) + centre)))
+                .fold(f64::INFINITY, f64::min);
+            let unsupported = (low.abs() - params.support_tolerance).max(0.0) / params.support_tolerance;
+            fit.score / n.max(1) as f64 - params.visibility_weight * free_space(depth, &fit.rot, &fit.t) - unsupported
         } else {
             f64::NEG_INFINITY
         };
@@ -846,6 +869,10 @@ pub fn track_cloud(
     // The frame of the last global search, and the first frame whose
     // prediction may use the motion since the previous frame.
     let mut last_global: Option<usize> = None;
+    // The orientation of the last frame whose fit was not doubtful.
+    let mut confident: Option<UnitQuaternion<f64>> = None;
+    let mut global_searches = Vec::new();
+    let mut quality = Vec::with_capacity(frames.len());
     let mut motion_from = 0usize;
     for (i, f) in frames.iter().enumerate() {
         // Constant-velocity prediction along the constrained directions.
@@ -927,6 +954,7 @@ pub fn track_cloud(
         let due = last_global.is_none_or(|g| i >= g + params.global_every);
         if lost || (best.quality < params.doubtful_below && due) {
             last_global = Some(i);
+            global_searches.push(i);
             // Points up to the height the model can reach in any pose.
             gate_points(
                 f.depth,
@@ -990,14 +1018,22 @@ pub fn track_cloud(
             if top.is_finite() {
                 // Near-equal fits (a box turned 180° looks the same): the
                 // one continuous with the tracked motion.
+                // The reference is the last confident orientation (a
+                // doubtful fit may have turned the wrong way), or the
+                // prediction.
+                let reference = confident.unwrap_or(rot_pred);
                 let chosen = fits
                     .into_iter()
                     .filter(|f| f.quality >= top - params.global_margin)
-                    .min_by(|a, b| rot_pred.angle_to(&a.rot).total_cmp(&rot_pred.angle_to(&b.rot)));
+                    .min_by(|a, b| reference.angle_to(&a.rot).total_cmp(&reference.angle_to(&b.rot)));
                 if let Some(g) = chosen {
                     if lost || g.quality > best.quality {
+                        // A jump: the motion before it predicts nothing.
+                        let moved = (0..3).map(|a| (g.t[a] - best.t[a]).powi(2)).sum::<f64>().sqrt();
+                        if lost || g.rot.angle_to(&best.rot) > 0.1 || moved > params.inlier_distance {
+                            motion_from = i + 1;
+                        }
                         best = g;
-                        motion_from = i + 1;
                     }
                 }
             }
@@ -1009,10 +1045,14 @@ pub fn track_cloud(
             resid,
             used,
             plane,
+            quality: q_fit,
             ..
         } = best;
         rot = r_fit;
         t = t_fit;
+        if q_fit >= params.doubtful_below {
+            confident = Some(rot);
+        }
         if count >= params.min_inliers {
             info = plane;
         }
@@ -1054,6 +1094,7 @@ pub fn track_cloud(
         inliers.push(count);
         residuals.push(resid);
         iterations.push(used);
+        quality.push(q_fit);
     }
     let poses = points
         .iter()
@@ -1070,6 +1111,8 @@ pub fn track_cloud(
         inliers,
         residuals,
         iterations,
+        quality,
+        global_searches,
     })
 }
 

@@ -304,7 +304,7 @@ fn debug_one() {
         let q = quat(p.orientation);
         let tp = truth_at(g, tt);
         eprintln!(
-            "frame {i}: true turn {:.1}° tracked {:.1}° err {:.1}°, pos {:?} true {:?}, inliers {} resid {:.4} it {}",
+            "frame {i}: true turn {:.1}° tracked {:.1}° err {:.1}°, pos {:?} true {:?}, inliers {} resid {:.4} it {} quality {:.3}{}",
             truth.angle().to_degrees(),
             q.angle().to_degrees(),
             (q.inverse() * truth).angle().to_degrees(),
@@ -312,7 +312,9 @@ fn debug_one() {
             tp.map(|x| (x * 1e3).round() / 1e3),
             r.inliers[i],
             r.residuals[i],
-            r.iterations[i]
+            r.iterations[i],
+            r.quality[i],
+            if r.global_searches.contains(&i) { " (global search)" } else { "" }
         );
     }
 }
