@@ -849,6 +849,28 @@ pub fn track_cloud(
             quality: f64::NEG_INFINITY,
         }
     };
+    // The pose (rot, t) turned by `turn` (about the horizontal axis `ax`)
+    // about the edge it tips over: of the model points within 5 mm of its
+    // lowest, the furthest along the direction the top moves.
+    let pivot = |turn: UnitQuaternion<f64>, ax: Vector3<f64>, rot: UnitQuaternion<f64>, t: [f64; 3]| {
+        let nt = Vector3::from(tn);
+        let toward = ax.cross(&nt);
+        let centre = s + Vector3::from(t);
+        let placed: Vec<Vector3<f64>> = tree
+            .points
+            .iter()
+            .map(|m| rot * (Vector3::from(*m) - s) + centre)
+            .collect();
+        let low = placed.iter().map(|p| height_of(p)).fold(f64::INFINITY, f64::min);
+        let edge = placed
+            .iter()
+            .filter(|p| height_of(p) <= low + 0.005)
+            .max_by(|a, b| toward.dot(a).total_cmp(&toward.dot(b)))
+            .copied()
+            .unwrap_or(centre);
+        let moved = edge + turn * (centre - edge) - s;
+        (turn * rot, [moved[0], moved[1], moved[2]])
+    };
     // A fit's quality: its score per gated point less the visibility term;
     // −∞ for a fit with too few inliers.
     let rate = |mut fit: Fit, depth: &DepthImage, n: usize| {
@@ -930,18 +952,12 @@ pub fn track_cloud(
             for axis_k in 0..2 {
                 for sign in [1.0, -1.0] {
                     let mut ax = Vector3::zeros();
-                    ax[axis_k] = sign * deg.to_radians();
-                    let fit = rate(
-                        icp(
-                            &gated,
-                            UnitQuaternion::from_scaled_axis(ax) * rot,
-                            t,
-                            max_d2,
-                            params.iterations,
-                        ),
-                        f.depth,
-                        n_gated,
-                    );
+                    ax[axis_k] = sign;
+                    let turn = UnitQuaternion::from_scaled_axis(ax * deg.to_radians());
+                    // Tilted about the edge it tips over: the lowest model
+                    // points' furthest one in the direction the top moves.
+                    let (r_h, t_h) = pivot(turn, ax, rot, t);
+                    let fit = rate(icp(&gated, r_h, t_h, max_d2, params.iterations), f.depth, n_gated);
                     if fit.quality > best.quality.max(base + params.hypothesis_margin) {
                         best = fit;
                     }
