@@ -181,6 +181,9 @@ pub struct CloudTrackParams {
     /// as it topples) loses quality in proportion: 1 per this distance in
     /// excess.
     pub support_tolerance: f64,
+    /// The global search refines at most this many of its distinct coarse
+    /// fits, the best first.
+    pub global_refine: usize,
     /// At most one global search per this many frames while the fit stays
     /// doubtful (a lost fit is always searched).
     pub global_every: usize,
@@ -220,6 +223,7 @@ impl Default for CloudTrackParams {
             global_gate: 0.08,
             global_every: 5,
             support_tolerance: 0.02,
+            global_refine: 8,
         }
     }
 }
@@ -284,8 +288,8 @@ impl CloudTrackParams {
         if self.iterations == 0 || self.min_inliers == 0 || self.max_points < self.min_inliers || self.global_every == 0
         {
             return Err(PerceptionError::InvalidInput(format!(
-                "CloudTrackParams: iterations, min_inliers and global_every must be ≥ 1 and max_points ≥ min_inliers, got {}, {}, {}, {}",
-                self.iterations, self.min_inliers, self.global_every, self.max_points
+                "CloudTrackParams: iterations, min_inliers, global_every and global_refine must be ≥ 1 and max_points ≥ min_inliers, got {}, {}, {}, {}, {}",
+                self.iterations, self.min_inliers, self.global_every, self.global_refine, self.max_points
             )));
         }
         let n = self.table.normal;
@@ -1018,17 +1022,32 @@ pub fn track_cloud(
                     starts.push((r, [tc[0], tc[1], tc[2]]));
                 }
             }
+            // Coarse ICP (pairs within 2.5 inlier distances) from every
+            // start; the best distinct coarse fits are refined.
             let coarse = (2.5 * params.inlier_distance).powi(2);
-            let fits: Vec<Fit> = starts
+            let mut rough: Vec<Fit> = starts
                 .into_iter()
-                .map(|(r, tt)| {
-                    let rough = icp(&wide, r, tt, coarse, params.iterations / 2 + 1);
-                    rate(
-                        icp(&wide, rough.rot, rough.t, max_d2, params.iterations),
-                        f.depth,
-                        n_wide,
-                    )
-                })
+                .map(|(r, tt)| rate(icp(&wide, r, tt, coarse, params.iterations / 2 + 1), f.depth, n_wide))
+                .filter(|f| f.quality.is_finite())
+                .collect();
+            // Stable: equal qualities keep the starts' order.
+            rough.sort_by(|a, b| b.quality.total_cmp(&a.quality));
+            let mut kept: Vec<Fit> = Vec::new();
+            for r in rough {
+                if kept.len() >= params.global_refine {
+                    break;
+                }
+                let same = kept.iter().any(|k| {
+                    let moved = (0..3).map(|a| (k.t[a] - r.t[a]).powi(2)).sum::<f64>().sqrt();
+                    k.rot.angle_to(&r.rot) < 0.1 && moved < params.inlier_distance
+                });
+                if !same {
+                    kept.push(r);
+                }
+            }
+            let fits: Vec<Fit> = kept
+                .into_iter()
+                .map(|r| rate(icp(&wide, r.rot, r.t, max_d2, params.iterations), f.depth, n_wide))
                 .collect();
             let top = fits.iter().map(|f| f.quality).fold(f64::NEG_INFINITY, f64::max);
             if top.is_finite() {

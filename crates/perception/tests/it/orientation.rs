@@ -165,9 +165,10 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
     let q = truth_at(g, t1);
     let pos_err = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
     eprintln!(
-        "{tag}: turned {turned:.1}°, tracked final orientation error {err:.2}°, final position error {:.1} mm, tracker {:.2} s",
+        "{tag}: turned {turned:.1}°, tracked final orientation error {err:.2}°, final position error {:.1} mm, tracker {:.2} s, {} global searches",
         pos_err * 1e3,
-        seconds
+        seconds,
+        r.global_searches.len()
     );
     (turned > 45.0).then_some(Topple {
         turned,
