@@ -971,21 +971,28 @@ pub fn track_cloud(
         // A doubtful or lost fit: a global search over orientations about
         // the observed object, within a wider gate.
         let lost = best.count < params.min_inliers;
-        let due = last_global.is_none_or(|g| i >= g + params.global_every);
+        // A fit of negative quality (more of it in free space or off the
+        // table than matched) is searched in every frame.
+        let due = last_global.is_none_or(|g| i >= g + params.global_every) || best.quality < 0.0;
         if lost || (best.quality < params.doubtful_below && due) {
             last_global = Some(i);
             global_searches.push(i);
-            // Points up to the height the model can reach in any pose.
+            // Around the predicted centroid lowered to at most the model's
+            // radius above the table (an object on the table has its
+            // centroid no higher; a fit lost to the arm above it is),
+            // points up to the height the model can reach in any pose.
+            let nt = Vector3::from(tn);
+            let lift = height_of(&cv);
+            let gc = cv - nt * (lift - lift.clamp(0.0, radius));
             gate_points(
                 f.depth,
-                c,
+                [gc[0], gc[1], gc[2]],
                 radius + params.global_gate,
-                height_of(&cv).max(0.0) + 2.0 * radius,
+                2.0 * radius + params.top_margin,
                 &mut wide,
             );
             let n_wide = wide.len();
             let mut starts = vec![(best.rot, best.t), (rot_pred, t_pred)];
-            let nt = Vector3::from(tn);
             // Two horizontal unit vectors of the table.
             let e0 = if nt[0].abs() < 0.9 { Vector3::x() } else { Vector3::y() };
             let h0 = (e0 - nt * nt.dot(&e0)).normalize();
