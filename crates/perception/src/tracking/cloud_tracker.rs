@@ -28,19 +28,55 @@
 //! pre-push model never saw. So the model is completed by point symmetry
 //! about the estimated centroid ([`CloudTrackParams::complete_by_symmetry`]:
 //! a box's back and bottom, a ball's far side — the assumption the centroid
-//! estimate below rests on), and when the fit from the prediction scores
-//! poorly ([`CloudTrackParams::hypothesis_below`]) ICP is restarted from the
-//! prediction turned by ±15° and ±30° about the table's x and y axes
-//! ([`CloudTrackParams::hypothesis_angles`]), keeping the best-scoring fit
-//! (score Σ 1 − d²/inlier_distance² over the pairs). The tracker is
-//! deterministic (no random numbers, sequential).
+//! estimate below rests on), and every fit is rated by a *quality*: its
+//! score per gated point (Σ 1 − d²/inlier_distance² over the pairs, about
+//! 0.9 for a good fit) less a visibility term — the fraction of the
+//! registered model's points through which the camera sees something
+//! further away, i.e. model in free space
+//! ([`CloudTrackParams::visibility_weight`]) — and less a support term for
+//! a model whose lowest point is off the table by more than
+//! [`CloudTrackParams::support_tolerance`] (the pushed object rests or
+//! pivots on the table). Depth alone scores a fit floating on the arm, a
+//! face matched one thickness too high or a box turned the wrong way
+//! almost as well as the right one; in free space and off the table they
+//! are not.
 //!
-//! Known limit: after a box lands, ICP can register it one thickness too
-//! high (its pre-push front face, now underneath, matched to its new top
-//! face): orientation right, centroid height off by the box's thickness
-//! (measured on the toppling trials, crate README). A one-sided support
-//! term ([`CloudTrackParams::support_weight`]) is available but off: on the
-//! toppling trial tried it lost the rotation during the fall.
+//! Three searches per frame, each kept only if its quality is higher:
+//!
+//! 1. ICP from the constant-velocity prediction.
+//! 2. When that fit scores poorly ([`CloudTrackParams::hypothesis_below`]),
+//!    ICP from the prediction tilted by ±15° and ±30° about the table's x
+//!    and y axes ([`CloudTrackParams::hypothesis_angles`]), each tilt about
+//!    the edge the box tips over (of the model's lowest points, the one
+//!    furthest in the direction its top moves), not about its centroid: a
+//!    toppling box pivots on its front bottom edge.
+//! 3. When the best fit is doubtful ([`CloudTrackParams::doubtful_below`];
+//!    at most every [`CloudTrackParams::global_every`] frames, every frame
+//!    while the quality is negative or the fit lost), a global
+//!    re-registration: within a wider gate
+//!    ([`CloudTrackParams::global_gate`], centred no higher than the
+//!    model's radius above the table, where a resting object's centroid
+//!    is), ICP from the prediction turned by each of
+//!    [`CloudTrackParams::global_tilts`] about eight horizontal axes 45°
+//!    apart, the turned model resting on the table under the points it can
+//!    reach; coarse ICP (2.5 inlier distances) from every start, the
+//!    [`CloudTrackParams::global_refine`] best distinct coarse fits refined.
+//!    A box looks the same turned 180°, so among the refined fits within
+//!    [`CloudTrackParams::global_margin`] of the best the one nearest in
+//!    angle to the last confident orientation (the last frame whose
+//!    quality was not doubtful) wins: continuity with the tracked motion
+//!    decides what depth cannot. After a jump the motion before it no
+//!    longer predicts.
+//!
+//! The searches use sensor data only (the frames, the pre-push model, the
+//! table plane). The tracker is deterministic (no random numbers,
+//! sequential, stable orderings). Measured on the toppling KUKA trials
+//! (crate README): the settings were chosen on seeds 0–9 and are scored
+//! on seeds 100–109.
+//!
+//! A one-sided support term inside ICP ([`CloudTrackParams::support_weight`])
+//! is available but off: on the toppling trial tried it lost the rotation
+//! during the fall; the support term of the quality replaces it.
 //!
 //! The reported position is the object's *centroid*, not the centroid of
 //! the visible points (a camera sees only the near side of an object, whose
@@ -116,9 +152,10 @@ pub struct CloudTrackParams {
     /// centroid (a box's unseen back and bottom faces, a ball's far side),
     /// so that the faces a toppling object turns into view are modelled.
     pub complete_by_symmetry: bool,
-    /// Besides the prediction, ICP also starts from the prediction turned by
+    /// Besides the prediction, ICP also starts from the prediction tilted by
     /// each of these angles (degrees) either way about the table's x and y
-    /// axes, and keeps the best-scoring fit (see [`Self::hypothesis_margin`]).
+    /// axes, about the edge the model tips over, and keeps the fit of the
+    /// highest quality (see [`Self::hypothesis_margin`]).
     pub hypothesis_angles: [f64; 2],
     /// The turned starts are tried only when the prediction's fit scores
     /// less than this per gated point (a good fit scores about 0.9).
@@ -129,8 +166,8 @@ pub struct CloudTrackParams {
     /// The support term acts only while the model's lowest point is more
     /// than this above the table (m).
     pub support_slack: f64,
-    /// A turned start replaces the prediction's fit only if its score
-    /// (Σ 1 − d²/inlier_distance² over the pairs) is higher by this fraction.
+    /// A tilted start replaces the prediction's fit only if its quality
+    /// (see [`CloudTracking::quality`]) is higher by this much.
     pub hypothesis_margin: f64,
     /// The rotation prediction adds this fraction of the last frame's
     /// rotation (1 = constant angular velocity, 0 = the last orientation).
