@@ -767,7 +767,7 @@ pub fn track_cloud(
                 continue;
             }
             let obs = depth.data[v as usize * k.width as usize + u as usize] as f64;
-            if !(obs > 0.0) {
+            if obs.is_nan() || obs <= 0.0 {
                 continue;
             }
             seen += 1;
@@ -902,7 +902,7 @@ pub fn track_cloud(
             .iter()
             .map(|m| rot * (Vector3::from(*m) - s) + centre)
             .collect();
-        let low = placed.iter().map(|p| height_of(p)).fold(f64::INFINITY, f64::min);
+        let low = placed.iter().map(&height_of).fold(f64::INFINITY, f64::min);
         let edge = placed
             .iter()
             .filter(|p| height_of(p) <= low + 0.005)

@@ -178,12 +178,16 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
     })
 }
 
-/// Acceptance: a toppling trial's final orientation within 10° of the truth.
+/// Acceptance: a toppling trial's final orientation within 10° of the
+/// truth, and its final centroid within 1.5 cm (the box registered on the
+/// table, not a face too high or on the arm). Tuning seed 1; the test seeds
+/// are [`sweep`]'s.
 #[test]
 fn toppled_box_final_orientation_within_10_degrees() {
-    let (turned, err, _) = toppling_error(TOPPLING[0].0, TOPPLING[0].1, 1, (320, 240)).expect("the box topples");
+    let (turned, err, pos) = toppling_error(TOPPLING[0].0, TOPPLING[0].1, 1, (320, 240)).expect("the box topples");
     assert!(turned > 60.0, "turned {turned}°");
     assert!(err < 10.0, "final orientation error {err}°");
+    assert!(pos < 0.015, "final position error {pos} m");
 }
 
 /// The video size and sensor model of a sweep: `ORIENT_VIDEO=640x480`
