@@ -36,6 +36,7 @@ impl Owned {
                 _ => None,
             },
             field_of_view: None,
+            background: None,
         }
     }
 }

@@ -17,6 +17,7 @@
 
 use image::{GrayImage, RgbImage};
 
+use crate::cloud::DepthImage;
 use crate::contact::{detect_contact, ContactParams, Reference};
 use crate::effect::{appearance_features, motion_features_a, motion_features_b, shape_change_features, EffectParams};
 use crate::error::{PerceptionError, Result};
@@ -97,7 +98,12 @@ pub struct TrialPerception {
     pub effect_features: FeatureVector,
 }
 
-fn segment_still(still: &Still, field_of_view: Option<&BinaryMask>, params: &SegmentParams) -> Result<Segmentation> {
+fn segment_still(
+    still: &Still,
+    background: Option<&DepthImage>,
+    field_of_view: Option<&BinaryMask>,
+    params: &SegmentParams,
+) -> Result<Segmentation> {
     let depth = still
         .depth
         .as_ref()
@@ -114,6 +120,7 @@ fn segment_still(still: &Still, field_of_view: Option<&BinaryMask>, params: &Seg
             camera_to_table: &still.camera.camera_to_world,
             image,
             field_of_view,
+            background,
         },
         params,
     )
@@ -189,7 +196,12 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         Rig::Katana => params.katana_segmentation,
         Rig::Kuka => params.kuka_segmentation,
     };
-    let before = segment_still(still, field_of_view.as_ref(), &seg_params)?;
+    // The same camera's depth of the empty scene, when the recording has it.
+    let background_depth = rec
+        .still(Stage::Background, &still.camera.name)
+        .ok()
+        .and_then(|s| s.depth.as_ref());
+    let before = segment_still(still, background_depth, field_of_view.as_ref(), &seg_params)?;
     let Some(Video {
         camera: video_cam,
         frames,
@@ -260,7 +272,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         }
         Rig::Kuka => {
             let after_still = rec.still(Stage::After, &still.camera.name)?;
-            let after = segment_still(after_still, field_of_view.as_ref(), &seg_params)?;
+            let after = segment_still(after_still, background_depth, field_of_view.as_ref(), &seg_params)?;
             let depths = frames
                 .iter()
                 .map(|f| {

@@ -9,7 +9,10 @@
 //!    plane P fitted by seeded RANSAC (`Y_BR`, the plane inliers);
 //! 2. the points more than [`SegmentParams::min_height`] above P (and below
 //!    [`SegmentParams::max_height`], inside the optional workspace) are kept:
-//!    `X_F1R = X_R \ Y_BR`;
+//!    `X_F1R = X_R \ Y_BR`; when the recording has a background depth frame
+//!    of the same camera (the empty table, the arm at the push start), the
+//!    points it also saw are dropped as the static scene and become
+//!    background seeds ([`SegmentParams::background_depth`], not in Alg. 6);
 //! 3. mean-shift with a large bandwidth θ; the largest cluster is the object,
 //!    `X_F2R`. Before clustering, the points are split into regions connected
 //!    on the pixel grid (neighbours closer than
@@ -78,6 +81,24 @@ pub struct Frame<'a> {
     /// [`SegmentParams::border_margin`] is about. `None`: every pixel (the
     /// image's own border is the sensor's).
     pub field_of_view: Option<&'a BinaryMask>,
+    /// The same camera's depth of the empty scene (the trial folder's
+    /// `background/`: the table without the object, the arm at the push
+    /// start), registered to `depth`; used by
+    /// [`SegmentParams::background_depth`]. `None`: no background frame.
+    pub background: Option<&'a DepthImage>,
+}
+
+/// Static-scene removal against a background depth frame (a step added to
+/// Alg. 2's point selection; see [`SegmentParams::background_depth`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BackgroundDepth {
+    /// A point above the table is static when the background frame has a
+    /// depth within this distance of its own (m) at a pixel within
+    /// `radius`.
+    pub tolerance: f64,
+    /// Half-side of the square pixel window searched in the background (L∞,
+    /// pixels): stereo and Kinect depth are sparse and noisy in both frames.
+    pub radius: u32,
 }
 
 /// Which pipeline [`segment`] runs (Sec. 6.2.1.1).
@@ -127,6 +148,15 @@ pub struct SegmentParams {
     pub max_height: f64,
     /// Step 2: optional x–y region of the table frame. Default `None`.
     pub workspace: Option<Workspace>,
+    /// Step 2 (not in Alg. 6): points above the table that the background
+    /// depth frame ([`Frame::background`]) also saw, within the tolerance,
+    /// are the static scene — the arm at its push-start pose, whose
+    /// points reach the image border only where the sensor gave depth there
+    /// — and become background seeds like the regions at the border. Only
+    /// used when the frame has a background. Default (both rigs): tolerance
+    /// 6 mm (= `min_height`, so that an object's top is never within it of
+    /// the table behind it), radius 2 px.
+    pub background_depth: Option<BackgroundDepth>,
     /// Step 3: pixel-grid neighbours closer than this in 3-D (m) are in one
     /// region. Default 2 cm.
     pub link_distance: f32,
@@ -182,6 +212,10 @@ impl SegmentParams {
             min_height: 0.006,
             max_height: 0.4,
             workspace: None,
+            background_depth: Some(BackgroundDepth {
+                tolerance: 0.006,
+                radius: 2,
+            }),
             link_distance: 0.02,
             border_margin: Some(2),
             min_region_points: 30,
@@ -217,6 +251,10 @@ impl SegmentParams {
                 ..Self::katana().ransac
             },
             min_height: 0.01,
+            background_depth: Some(BackgroundDepth {
+                tolerance: 0.01,
+                radius: 2,
+            }),
             background_seed_height: 0.005,
             workspace: Some(Workspace {
                 min: [0.16, -0.56],
@@ -249,6 +287,17 @@ impl SegmentParams {
                 format!("must be finite and ≥ 0, got {}", self.background_seed_height),
             );
         }
+        if let Some(b) = self.background_depth {
+            if !(b.tolerance.is_finite() && b.tolerance >= 0.0) {
+                return bad(
+                    "background_depth.tolerance",
+                    format!("must be finite and ≥ 0, got {}", b.tolerance),
+                );
+            }
+            if b.radius > 16 {
+                return bad("background_depth.radius", format!("must be ≤ 16, got {}", b.radius));
+            }
+        }
         if let Some(w) = self.workspace {
             if !(w.min.iter().chain(&w.max).all(|x| x.is_finite()) && w.min[0] < w.max[0] && w.min[1] < w.max[1]) {
                 return bad("workspace", format!("must have finite min < max, got {w:?}"));
@@ -256,6 +305,24 @@ impl SegmentParams {
         }
         Ok(())
     }
+}
+
+/// Whether the background depth has, within `b.radius` pixels of `pixel`,
+/// a depth within `b.tolerance` of the frame's own depth there.
+fn seen_in_background(depth: &DepthImage, bg: &DepthImage, pixel: [u32; 2], b: BackgroundDepth) -> bool {
+    let (w, h) = (depth.width, depth.height);
+    let [u, v] = pixel;
+    let z = depth.data[(v * w + u) as usize];
+    if !z.is_finite() {
+        return false;
+    }
+    let (u0, u1) = (u.saturating_sub(b.radius), (u + b.radius).min(w - 1));
+    let (v0, v1) = (v.saturating_sub(b.radius), (v + b.radius).min(h - 1));
+    (v0..=v1).any(|y| {
+        bg.data[(y * w + u0) as usize..=(y * w + u1) as usize]
+            .iter()
+            .any(|&zb| zb.is_finite() && zb > 0.0 && f64::from((zb - z).abs()) <= b.tolerance)
+    })
 }
 
 /// Output of [`segment`] (Alg. 6 output).
@@ -423,7 +490,7 @@ fn to_gray(mask: &BinaryMask) -> GrayImage {
 ///     }
 /// }
 /// let depth = DepthImage::new(w, h, depth)?;
-/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)), field_of_view: None };
+/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)), field_of_view: None, background: None };
 /// let seg = segment(&frame, &SegmentParams::katana())?;
 /// assert_eq!(seg.mask.data.iter().filter(|&&m| m).count(), box_px);
 /// assert!(seg.plane.normal[2] > 0.9999);
@@ -464,14 +531,34 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
         });
     }
     let plane_rms = (inliers.iter().map(|&i| heights[i] * heights[i]).sum::<f64>() / inliers.len() as f64).sqrt();
-    // Step 2: points above the table, in the workspace.
-    let cand: Vec<usize> = (0..cloud.len())
-        .filter(|&i| {
-            heights[i] > params.min_height
-                && heights[i] <= params.max_height
-                && params.workspace.is_none_or(|ws| ws.contains(cloud.points[i]))
-        })
-        .collect();
+    // Step 2: points above the table, in the workspace, that the background
+    // frame did not see (the static scene: the arm at the push start).
+    let background = match (params.background_depth, frame.background) {
+        (Some(b), Some(bg)) => {
+            if (bg.width, bg.height) != (w, h) || bg.data.len() != frame.depth.data.len() {
+                return Err(PerceptionError::InvalidInput(format!(
+                    "segmentation: the background depth is {}×{} but the depth camera is {w}×{h}",
+                    bg.width, bg.height
+                )));
+            }
+            Some((b, bg))
+        }
+        _ => None,
+    };
+    let mut static_points = Vec::new();
+    let mut cand = Vec::new();
+    for (i, &height) in heights.iter().enumerate() {
+        if !(height > params.min_height
+            && height <= params.max_height
+            && params.workspace.is_none_or(|ws| ws.contains(cloud.points[i])))
+        {
+            continue;
+        }
+        match background {
+            Some((b, bg)) if seen_in_background(frame.depth, bg, cloud.pixels[i], b) => static_points.push(i),
+            _ => cand.push(i),
+        }
+    }
     // Step 3a: regions on the pixel grid; drop the ones at the image border and specks.
     let (region, n_regions) = grid_regions(&cloud, &cand, w, h, params.link_distance);
     let mut size = vec![0usize; n_regions];
@@ -584,7 +671,8 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
                         .filter(|&c| at_border[region[c] as usize])
                         .map(|c| cand[c])
                         .filter(|&i| in_roi(i)),
-                );
+                )
+                .chain(static_points.iter().copied().filter(|&i| in_roi(i)));
             for i in bg {
                 if let Some(j) = px(cloud.points[i]).and_then(local) {
                     seeds[j] = Seed::Background;
@@ -707,6 +795,95 @@ mod tests {
     /// a region reaching it (the arm entering the view) is not an object
     /// hypothesis, although it stops short of the ideal image's border.
     #[test]
+    fn points_the_background_frame_saw_are_the_static_scene() {
+        let (w, h) = (160u32, 120u32);
+        let k = Intrinsics {
+            width: w,
+            height: h,
+            fx: 150.0,
+            fy: 150.0,
+            cx: 79.5,
+            cy: 59.5,
+        };
+        let cam = Rigid([
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 0.6],
+            [0.0, 0.0, 0.0, 1.0],
+        ]);
+        // A small box (3 cm above the table) and a larger "arm" (10 cm) that
+        // does not reach the image border: the sensor gave no depth between
+        // it and the edge. The background frame has the arm, not the box,
+        // and misses every other pixel of it (sparse, as stereo is).
+        let object = |u: u32, v: u32| (100..120).contains(&u) && (50..70).contains(&v);
+        let arm = |u: u32, v: u32| (20..60).contains(&u) && (30..90).contains(&v);
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut bg = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        for v in 0..h {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if u < 20 && (30..90).contains(&v) {
+                    depth[i] = f32::NAN;
+                    bg[i] = f32::NAN;
+                }
+                if arm(u, v) {
+                    depth[i] = 0.5;
+                    bg[i] = if (u + v) % 2 == 0 { 0.501 } else { f32::NAN };
+                    grey.put_pixel(u, v, image::Luma([30]));
+                }
+                if object(u, v) {
+                    depth[i] = 0.57;
+                    grey.put_pixel(u, v, image::Luma([200]));
+                }
+            }
+        }
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let bg = DepthImage::new(w, h, bg).unwrap();
+        let frame = |background| Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view: None,
+            background,
+        };
+        let p = SegmentParams {
+            mean_shift: MeanShiftParams {
+                bandwidth: 0.05,
+                ..Default::default()
+            },
+            ..SegmentParams::katana()
+        };
+        let mask_of = |s: &Segmentation| {
+            let (mut on_object, mut on_arm, mut n) = (0usize, 0usize, 0usize);
+            for (i, &m) in s.mask.data.iter().enumerate() {
+                let (u, v) = (i as u32 % w, i as u32 / w);
+                n += m as usize;
+                on_object += (m && object(u, v)) as usize;
+                on_arm += (m && arm(u, v)) as usize;
+            }
+            (on_object, on_arm, n)
+        };
+        // Without the background the arm, the largest region, is taken.
+        let (_, on_arm, _) = mask_of(&segment(&frame(None), &p).unwrap());
+        assert!(on_arm > 2000, "{on_arm}");
+        // With it, the box, all of it and nothing else.
+        let (on_object, on_arm, n) = mask_of(&segment(&frame(Some(&bg)), &p).unwrap());
+        assert_eq!((on_object, on_arm), (400, 0), "{n} mask pixels");
+        assert_eq!(n, 400);
+        // Turned off, the background is ignored; of the wrong size, an error.
+        let off = SegmentParams {
+            background_depth: None,
+            ..p
+        };
+        assert!(mask_of(&segment(&frame(Some(&bg)), &off).unwrap()).1 > 2000);
+        let small = DepthImage::new(2, 2, vec![0.6; 4]).unwrap();
+        let e = segment(&frame(Some(&small)), &p).unwrap_err().to_string();
+        assert!(e.contains("background depth"), "{e}");
+    }
+
+    #[test]
     fn regions_reaching_the_field_of_view_edge_are_rejected() {
         let (w, h) = (160u32, 120u32);
         let k = Intrinsics {
@@ -755,6 +932,7 @@ mod tests {
             camera_to_table: &cam,
             image: Some(ImageRef::Gray(&grey)),
             field_of_view,
+            background: None,
         };
         let p = SegmentParams {
             mean_shift: MeanShiftParams {
@@ -807,6 +985,7 @@ mod tests {
             camera_to_table: &Rigid::IDENTITY,
             image: None,
             field_of_view: None,
+            background: None,
         };
         // Graph cut without an image.
         let e = segment(&frame, &SegmentParams::katana()).unwrap_err();

@@ -674,7 +674,9 @@ mod realistic_reference {
     /// The realistic sensor models (block matching, the Kinect model, shadow
     /// rays and highlights, lens distortion, image noise) give the same bytes
     /// as the implementation the hashes were taken from (before the models'
-    /// speed-ups): any change of their output must be deliberate.
+    /// speed-ups): any change of their output must be deliberate. The Katana
+    /// stills were re-taken when the block matcher got its x-Sobel prefilter
+    /// and uniqueness 0.10 (2026-12-23).
     #[test]
     fn realistic_sensors_are_bit_identical_to_the_reference_renders() {
         let got: Vec<(&str, &str, [u64; 2])> = REALISTIC_REFERENCE
@@ -687,7 +689,7 @@ mod realistic_reference {
 
 #[cfg(test)]
 const REALISTIC_REFERENCE: [(&str, &str, [u64; 2]); 2] = [
-    ("katana", "pepsi_can", [0x1f34_7904_e77e_e808, 0xf7f8_dcba_cdad_b1fd]),
+    ("katana", "pepsi_can", [0x6976_670d_778b_2dd4, 0xf7f8_dcba_cdad_b1fd]),
     ("kuka", "coffee_box", [0xffa2_4645_37f5_e0ab, 0xf493_6d54_cfe2_c41a]),
 ];
 

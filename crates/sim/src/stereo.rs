@@ -67,6 +67,66 @@ pub struct BlockMatching {
     /// `f·b/near`; depth is reported within this range and the camera's
     /// `min_range`/`max_range` (which the ideal model uses alone).
     pub search_range: [f32; 2],
+    /// What the matching cost compares ([`Prefilter`]). Default
+    /// [`Prefilter::XSobel`], OpenCV `StereoBM`'s default.
+    #[serde(default)]
+    pub prefilter: Prefilter,
+    /// The x-Sobel response is clamped to `±prefilter_cap` (1–63). Default 31,
+    /// OpenCV `StereoBM`'s default `preFilterCap`.
+    #[serde(default = "default_prefilter_cap")]
+    pub prefilter_cap: u8,
+}
+
+fn default_prefilter_cap() -> u8 {
+    31
+}
+
+/// What the block matcher's SAD compares (a `prefilter` key).
+///
+/// A real matcher does not compare raw intensities: the two cameras see a
+/// view-dependent highlight, a vignette or a gain differently, and a smooth
+/// brightness difference between the windows biases a raw SAD towards the
+/// wrong disparity on a faintly textured surface. OpenCV's `StereoBM`
+/// prefilters both images with a clamped horizontal Sobel (its default,
+/// `PREFILTER_XSOBEL`, cap 31); Point Grey's Triclops library, the
+/// Bumblebee's own, correlates edge images (a Laplacian of Gaussian) by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Prefilter {
+    /// SAD of the clamped x-Sobel responses: `clamp(2(I(u+1,v) − I(u−1,v)) +
+    /// I(u+1,v−1) − I(u−1,v−1) + I(u+1,v+1) − I(u−1,v+1), ±cap) + cap`, as
+    /// OpenCV's `prefilterXSobel` (the first and last column and row: `cap`).
+    #[default]
+    XSobel,
+    /// SAD of the raw noisy intensities (the matcher before the prefilter).
+    None,
+}
+
+/// The images the matching cost compares: `left` and `right` themselves
+/// ([`Prefilter::None`]) or their clamped x-Sobel responses.
+pub fn prefiltered(image: &[u8], width: usize, height: usize, bm: &BlockMatching) -> Vec<u8> {
+    match bm.prefilter {
+        Prefilter::None => image.to_vec(),
+        Prefilter::XSobel => {
+            let cap = i32::from(bm.prefilter_cap);
+            let mut out = vec![cap as u8; image.len()];
+            if width < 3 || height < 3 {
+                return out;
+            }
+            out.par_chunks_mut(width).enumerate().for_each(|(v, row)| {
+                if v == 0 || v + 1 >= height {
+                    return;
+                }
+                let at = |vv: usize, u: usize| i32::from(image[vv * width + u]);
+                for (u, o) in row.iter_mut().enumerate().take(width - 1).skip(1) {
+                    let d = 2 * (at(v, u + 1) - at(v, u - 1)) + at(v - 1, u + 1) - at(v - 1, u - 1) + at(v + 1, u + 1)
+                        - at(v + 1, u - 1);
+                    *o = (d.clamp(-cap, cap) + cap) as u8;
+                }
+            });
+            out
+        }
+    }
 }
 
 impl BlockMatching {
@@ -98,6 +158,13 @@ impl BlockMatching {
                     "must be [near, far] with 0 < near < far <= 100 m, got {:?}",
                     self.search_range
                 ),
+            ));
+        }
+        if !(1..=63).contains(&self.prefilter_cap) {
+            return Err(SimError::field(
+                path,
+                f("prefilter_cap"),
+                format!("must be in 1..=63, got {}", self.prefilter_cap),
             ));
         }
         if self.lr_max_diff_px > 16 {
@@ -201,9 +268,12 @@ fn match_disparity_with(
             s2[(v + 1) * iw + u + 1] = s2[v * iw + u + 1] + b;
         }
     }
+    // The cost compares the prefiltered images; the texture check above
+    // looks at the left intensities themselves.
+    let (lp, rp) = rayon::join(|| prefiltered(left, w, h, bm), || prefiltered(right, w, h, bm));
     let ctx = Ctx {
-        left,
-        right,
+        left: &lp,
+        right: &rp,
         w,
         r,
         dmin,
@@ -749,9 +819,10 @@ mod reference {
                 s2[(v + 1) * iw + u + 1] = s2[v * iw + u + 1] + b;
             }
         }
+        let (lp, rp) = (super::prefiltered(left, w, h, bm), super::prefiltered(right, w, h, bm));
         let ctx = Ctx {
-            left,
-            right,
+            left: &lp,
+            right: &rp,
             w,
             r,
             dmin,
@@ -1004,6 +1075,8 @@ mod tests {
                 texture_threshold: 4.0,
                 lr_max_diff_px: 1,
                 search_range: [min_range, max_range],
+                prefilter: Prefilter::XSobel,
+                prefilter_cap: 31,
             },
         }
     }
@@ -1142,10 +1215,19 @@ mod tests {
             max_range: 10.0,
             ..params(100.0, 1.0, 10.0)
         };
-        // Range: d in [10, 100].
-        let mut pn = p.clone();
-        pn.matching.lr_max_diff_px = 1;
-        let disp = match_disparity(&noisy(&l, w, 5), &noisy(&r, w, 6), w, h, &pn);
+        // Range: d in [10, 100]. Raw intensities keep under 5 % of the
+        // occluded strip, the x-Sobel prefilter (whose responses beside the
+        // patch's edge are shared by both views) under 10 %.
+        for (prefilter, kept_per_20) in [(Prefilter::None, 12), (Prefilter::XSobel, 24)] {
+            let mut pn = p.clone();
+            pn.matching.lr_max_diff_px = 1;
+            pn.matching.prefilter = prefilter;
+            occlusion_case(&noisy(&l, w, 5), &noisy(&r, w, 6), w, h, &pn, d_near, kept_per_20);
+        }
+    }
+
+    fn occlusion_case(l: &[u8], r: &[u8], w: usize, h: usize, pn: &MatchParams, d_near: f32, kept_per_20: usize) {
+        let disp = match_disparity(l, r, w, h, pn);
         let rows = 6..h - 6;
         let count = |u0: usize, u1: usize| {
             rows.clone()
@@ -1157,7 +1239,11 @@ mod tests {
         // Occluded background: left columns 100+4 .. 120-4 (seen in the right image at
         // 80..100, where the patch (right columns 80..130) covers them).
         let occluded = count(104, 116);
-        assert!(occluded * 20 < 12 * n_rows, "{occluded} occluded pixels kept");
+        assert!(
+            occluded * 20 < kept_per_20 * n_rows,
+            "{:?}: {occluded} occluded pixels kept",
+            pn.matching.prefilter
+        );
         // Visible background and patch keep their depth.
         assert!(count(50, 90) > 40 * n_rows * 9 / 10, "background");
         assert!(count(128, 162) > 34 * n_rows * 9 / 10, "patch");
@@ -1214,6 +1300,8 @@ mod tests {
                     texture_threshold: tex,
                     lr_max_diff_px: lr,
                     search_range: [near, far],
+                    prefilter: if n % 2 == 0 { Prefilter::XSobel } else { Prefilter::None },
+                    prefilter_cap: 31,
                 },
             };
             let got = match_disparity(&l, &r, w, h, &p);
@@ -1294,8 +1382,10 @@ mod scene_tests {
         // was written on; with the realistic colour models beside it (shadows,
         // highlights, the EMVA noise) 52% match, median error 5.2 mm — the
         // rest fails the uniqueness test.
-        assert!(vt * 10 > nt * 4, "table: {vt} of {nt} pixels matched");
-        assert!(mt < 0.008, "table median error {mt} m");
+        // With the x-Sobel prefilter and uniqueness 0.10 (2026-12-23): 34 %
+        // match, median error 1.3 mm (the highlight no longer biases it).
+        assert!(vt * 10 > nt * 3, "table: {vt} of {nt} pixels matched");
+        assert!(mt < 0.003, "table median error {mt} m");
         // The tube's uniform label areas do not match (50% measured).
         assert!(vo * 10 > no * 4, "object: {vo} of {no} pixels matched");
         assert!(mo < 0.005, "object median error {mo} m");
@@ -1368,10 +1458,16 @@ mod scene_tests {
                 "cameras[1].block_matching.block_size",
             ),
             (
-                "uniqueness_ratio = 0.03",
+                "uniqueness_ratio = 0.10",
                 "uniqueness_ratio = -1.0",
                 "cameras[1].block_matching.uniqueness_ratio",
             ),
+            (
+                "prefilter_cap = 31",
+                "prefilter_cap = 0",
+                "cameras[1].block_matching.prefilter_cap",
+            ),
+            ("prefilter = \"x-sobel\"", "prefilter = \"log\"", "prefilter"),
             (
                 "search_range = [0.3, 1.0]",
                 "search_range = [1.0, 0.3]",

@@ -73,6 +73,7 @@ fn run(r: &Rendered, params: &SegmentParams) -> (afford_perception::Result<Segme
         camera_to_table: &inp.cam,
         image: Some(image),
         field_of_view: None,
+        background: None,
     };
     let m = r
         .pre
