@@ -224,11 +224,98 @@ pub fn largest_cluster(points: &[[f32; 3]], params: &MeanShiftParams) -> Result<
     Ok((0..points.len()).filter(|&i| c.labels[i] == 0).collect())
 }
 
+/// Euclidean cluster extraction (PCL's `EuclideanClusterExtraction`): the
+/// connected components of the graph linking points closer than `radius`
+/// (m), by breadth-first search over a uniform hash grid of cell `radius`.
+/// Returns one label per point, label 0 the largest component, then by size
+/// (ties by the smallest point index), and the component sizes.
+pub fn euclidean_components(points: &[[f32; 3]], radius: f64) -> (Vec<usize>, Vec<usize>) {
+    let n = points.len();
+    if n == 0 || !(radius.is_finite() && radius > 0.0) {
+        return (vec![0; n], if n == 0 { vec![] } else { vec![n] });
+    }
+    let p64: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).collect();
+    let mut grid: HashMap<Cell, Vec<usize>> = HashMap::new();
+    for (i, &p) in p64.iter().enumerate() {
+        grid.entry(cell_of(p, radius)).or_default().push(i);
+    }
+    let r2 = radius * radius;
+    let mut comp = vec![usize::MAX; n];
+    let mut sizes = Vec::new();
+    let mut queue = Vec::new();
+    for start in 0..n {
+        if comp[start] != usize::MAX {
+            continue;
+        }
+        let c = sizes.len();
+        comp[start] = c;
+        queue.clear();
+        queue.push(start);
+        let mut size = 0;
+        while let Some(i) = queue.pop() {
+            size += 1;
+            let (cx, cy, cz) = cell_of(p64[i], radius);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let Some(bucket) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
+                            continue;
+                        };
+                        for &j in bucket {
+                            if comp[j] == usize::MAX && d2(p64[i], p64[j]) <= r2 {
+                                comp[j] = c;
+                                queue.push(j);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    // Relabel by size, largest first (components are numbered in order of
+    // their smallest point, so a stable sort breaks ties by it).
+    let mut order: Vec<usize> = (0..sizes.len()).collect();
+    order.sort_by(|&a, &b| sizes[b].cmp(&sizes[a]));
+    let mut rank = vec![0; sizes.len()];
+    for (r, &o) in order.iter().enumerate() {
+        rank[o] = r;
+    }
+    (
+        comp.iter().map(|&c| rank[c]).collect(),
+        order.iter().map(|&o| sizes[o]).collect(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn euclidean_components_split_at_the_radius_and_sort_by_size() {
+        // A 10 × 10 grid at 1 cm spacing, a 3-point line 5 cm above it, and
+        // a lone point: linked below 1.5 cm, three components.
+        let mut pts = Vec::new();
+        for i in 0..10 {
+            for j in 0..10 {
+                pts.push([i as f32 * 0.01, j as f32 * 0.01, 0.0]);
+            }
+        }
+        pts.insert(0, [0.5, 0.5, 0.5]);
+        for k in 0..3 {
+            pts.push([k as f32 * 0.01, 0.0, 0.05]);
+        }
+        let (labels, sizes) = euclidean_components(&pts, 0.015);
+        assert_eq!(sizes, vec![100, 3, 1]);
+        assert_eq!(labels[0], 2);
+        assert!(labels[1..101].iter().all(|&l| l == 0));
+        assert!(labels[101..].iter().all(|&l| l == 1));
+        // At 6 cm the line joins the grid; the lone point stays apart.
+        assert_eq!(euclidean_components(&pts, 0.06).1, vec![103, 1]);
+        assert_eq!(euclidean_components(&[], 0.01), (vec![], vec![]));
+    }
 
     fn blobs(seed: u64) -> Vec<[f32; 3]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -57,7 +57,7 @@ use image::GrayImage;
 use imageproc::distance_transform::Norm;
 
 use crate::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
-use crate::cluster::{mean_shift, MeanShiftParams};
+use crate::cluster::{euclidean_components, mean_shift, MeanShiftParams};
 use crate::error::{PerceptionError, Result};
 use crate::graphcut::{graph_cut, GraphCutParams, ImageRef, Seed, SeedMap};
 use crate::plane::{ransac_plane, Plane, RansacParams};
@@ -86,6 +86,16 @@ pub struct Frame<'a> {
     /// start), registered to `depth`; used by
     /// [`SegmentParams::background_depth`]. `None`: no background frame.
     pub background: Option<&'a DepthImage>,
+}
+
+/// Outlier removal in the object cluster (see [`SegmentParams::outliers`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClusterOutliers {
+    /// Points closer than this (m) are in one Euclidean component.
+    pub radius: f64,
+    /// Components with fewer points than this share of the largest one's
+    /// are dropped (0 keeps all, 1 only the largest and its equals).
+    pub min_share: f64,
 }
 
 /// Static-scene removal against a background depth frame (a step added to
@@ -153,9 +163,10 @@ pub struct SegmentParams {
     /// are the static scene — the arm at its push-start pose, whose
     /// points reach the image border only where the sensor gave depth there
     /// — and become background seeds like the regions at the border. Only
-    /// used when the frame has a background. Default (both rigs): tolerance
-    /// 6 mm (= `min_height`, so that an object's top is never within it of
-    /// the table behind it), radius 2 px.
+    /// used when the frame has a background. Katana default: tolerance 6 mm
+    /// (= `min_height`, so that an object's top is never within it of the
+    /// table behind it), radius 2 px; KUKA: `None` (on the Kinect's dense
+    /// depth the border rule suffices; see `crates/perception/README.md`).
     pub background_depth: Option<BackgroundDepth>,
     /// Step 3: pixel-grid neighbours closer than this in 3-D (m) are in one
     /// region. Default 2 cm.
@@ -169,6 +180,14 @@ pub struct SegmentParams {
     /// Step 3: mean shift; the bandwidth θ is "relatively large" so that an
     /// object is one cluster. Default flat kernel, θ = 0.15 m.
     pub mean_shift: MeanShiftParams,
+    /// Step 3 (not in Alg. 6): the object cluster's Euclidean components
+    /// ([`crate::cluster::euclidean_components`], PCL's
+    /// `EuclideanClusterExtraction`) smaller than a share of the largest are
+    /// dropped: a block matcher's mismatches (a repeated label pattern
+    /// matched one period off) float centimetres off the surface, inside
+    /// the mean-shift bandwidth. Default: radius 3 cm, share 0.25. `None`
+    /// keeps the whole cluster, as Alg. 6.
+    pub outliers: Option<ClusterOutliers>,
     /// Step 3: fewest points the object cluster may have. Default 50.
     pub min_object_points: usize,
     /// Step 4: plane points at most this far from P (m) are background seeds;
@@ -223,6 +242,10 @@ impl SegmentParams {
                 bandwidth: 0.15,
                 ..Default::default()
             },
+            outliers: Some(ClusterOutliers {
+                radius: 0.03,
+                min_share: 0.25,
+            }),
             min_object_points: 50,
             background_seed_height: 0.003,
             background_seed_gap: 3,
@@ -251,10 +274,10 @@ impl SegmentParams {
                 ..Self::katana().ransac
             },
             min_height: 0.01,
-            background_depth: Some(BackgroundDepth {
-                tolerance: 0.01,
-                radius: 2,
-            }),
+            // Chosen on the tuning seeds 0–1 (`tune_perception --grid
+            // background`): on the dense Kinect depth the test removed no
+            // failure and cost IoU (median 0.978 at radius 2, 0.997 off).
+            background_depth: None,
             background_seed_height: 0.005,
             workspace: Some(Workspace {
                 min: [0.16, -0.56],
@@ -296,6 +319,14 @@ impl SegmentParams {
             }
             if b.radius > 16 {
                 return bad("background_depth.radius", format!("must be ≤ 16, got {}", b.radius));
+            }
+        }
+        if let Some(o) = self.outliers {
+            if !(o.radius.is_finite() && o.radius > 0.0) {
+                return bad("outliers.radius", format!("must be > 0, got {}", o.radius));
+            }
+            if !(0.0..=1.0).contains(&o.min_share) {
+                return bad("outliers.min_share", format!("must be in [0, 1], got {}", o.min_share));
             }
         }
         if let Some(w) = self.workspace {
@@ -602,10 +633,24 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
     // Step 3b: mean shift, largest cluster: X_F2R.
     let pts: Vec<[f32; 3]> = kept.iter().map(|&i| cloud.points[i]).collect();
     let clustering = mean_shift(&pts, &params.mean_shift)?;
-    let cluster_idx: Vec<usize> = (0..kept.len())
+    let mut cluster_idx: Vec<usize> = (0..kept.len())
         .filter(|&j| clustering.labels[j] == 0)
         .map(|j| kept[j])
         .collect();
+    // Step 3c (not in Alg. 6): within the cluster, the surface's Euclidean
+    // components; those much smaller than the largest are depth outliers
+    // (a stereo matcher's mismatches float centimetres off the surface).
+    if let Some(o) = params.outliers {
+        let pts: Vec<[f32; 3]> = cluster_idx.iter().map(|&i| cloud.points[i]).collect();
+        let (labels, sizes) = euclidean_components(&pts, o.radius);
+        let keep = |l: usize| sizes[l] as f64 >= o.min_share * sizes[0] as f64;
+        cluster_idx = cluster_idx
+            .iter()
+            .zip(&labels)
+            .filter(|&(_, &l)| keep(l))
+            .map(|(&i, _)| i)
+            .collect();
+    }
     if cluster_idx.len() < params.min_object_points {
         return Err(PerceptionError::TooFewPoints {
             what: "object cluster",

@@ -11,12 +11,13 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
 
 use afford_perception::perceive::PerceiveParams;
+use afford_perception::segment::{ClusterOutliers, SegmentParams};
 use afford_perception::tracking::foreground::{ForegroundParams, ShadowParams};
 use afford_rig::perception_score::{csv_row, plan, score_trial_under, summarise, ScoreTrial, TrialScore, CSV_HEADER};
 use afford_sim::scene::{Scene, Sensors};
@@ -47,6 +48,46 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
         shadows: None,
         ..Default::default()
     };
+    if which == "segmentation" {
+        // Both rigs' segmentation: the object cluster's outlier removal off,
+        // and at two radii and two shares.
+        let seg = |outliers: Option<ClusterOutliers>| {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.outliers = outliers;
+            p.kuka_segmentation.outliers = outliers;
+            p
+        };
+        let mut out = vec![("outliers kept".to_string(), seg(None))];
+        for (radius, min_share) in [(0.02, 0.25), (0.03, 0.25), (0.03, 0.10), (0.03, 1.0), (0.05, 0.25)] {
+            out.push((
+                format!("outliers r {radius:.2} share {min_share:.2}"),
+                seg(Some(ClusterOutliers { radius, min_share })),
+            ));
+        }
+        return out;
+    }
+    if which == "background" {
+        // Both rigs' static-scene removal against the background depth: the
+        // defaults, off, and a one-pixel search (the tolerance each rig's).
+        let bg = |f: &dyn Fn(&mut SegmentParams)| {
+            let mut p = PerceiveParams::default();
+            f(&mut p.katana_segmentation);
+            f(&mut p.kuka_segmentation);
+            p
+        };
+        return vec![
+            ("background radius 2 (default)".into(), PerceiveParams::default()),
+            ("background off".into(), bg(&|s| s.background_depth = None)),
+            (
+                "background radius 0".into(),
+                bg(&|s| {
+                    if let Some(b) = s.background_depth.as_mut() {
+                        b.radius = 0;
+                    }
+                }),
+            ),
+        ];
+    }
     if which == "fine" {
         let mut out = vec![("no shadows, jump 1.0".into(), with(no_shadows, 1.0))];
         for min_ratio in [0.30, 0.35, 0.45] {
