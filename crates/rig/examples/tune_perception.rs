@@ -11,7 +11,7 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
@@ -63,6 +63,17 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
                 format!("outliers r {radius:.2} share {min_share:.2}"),
                 seg(Some(ClusterOutliers { radius, min_share })),
             ));
+        }
+        return out;
+    }
+    if which == "graphcut" {
+        // The Katana graph cut's histogram data term (μ), whose seeds from
+        // block-matched stereo cover less of the object than ideal depth's.
+        let mut out = Vec::new();
+        for mu in [0.0, 0.1, 0.3, 1.0] {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.graph_cut.data_weight = mu;
+            out.push((format!("graph cut data weight {mu:.1}"), p));
         }
         return out;
     }
