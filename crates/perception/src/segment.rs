@@ -99,7 +99,7 @@ pub struct ClusterOutliers {
 }
 
 /// Static-scene removal against a background depth frame (a step added to
-/// Alg. 2's point selection; see [`SegmentParams::background_depth`]).
+/// Alg. 6's point selection, step 2; see [`SegmentParams::background_depth`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BackgroundDepth {
     /// A point above the table is static when the background frame has a
@@ -836,15 +836,11 @@ impl Roi {
 mod tests {
     use super::*;
 
-    /// An undistorted frame's blank margin is the recorded image's border:
-    /// a region reaching it (the arm entering the view) is not an object
-    /// hypothesis, although it stops short of the ideal image's border.
-    #[test]
-    fn points_the_background_frame_saw_are_the_static_scene() {
-        let (w, h) = (160u32, 120u32);
+    /// A 160×120 camera 0.6 m above the table, looking straight down.
+    fn top_down_camera() -> (Intrinsics, Rigid) {
         let k = Intrinsics {
-            width: w,
-            height: h,
+            width: 160,
+            height: 120,
             fx: 150.0,
             fy: 150.0,
             cx: 79.5,
@@ -856,6 +852,16 @@ mod tests {
             [0.0, 0.0, -1.0, 0.6],
             [0.0, 0.0, 0.0, 1.0],
         ]);
+        (k, cam)
+    }
+
+    /// A background depth frame that saw the arm (at its push-start pose)
+    /// makes its points the static scene, although its region stops short
+    /// of the image border.
+    #[test]
+    fn points_the_background_frame_saw_are_the_static_scene() {
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
         // A small box (3 cm above the table) and a larger "arm" (10 cm) that
         // does not reach the image border: the sensor gave no depth between
         // it and the edge. The background frame has the arm, not the box,
@@ -928,23 +934,13 @@ mod tests {
         assert!(e.contains("background depth"), "{e}");
     }
 
+    /// An undistorted frame's blank margin is the recorded image's border:
+    /// a region reaching it (the arm entering the view) is not an object
+    /// hypothesis, although it stops short of the ideal image's border.
     #[test]
     fn regions_reaching_the_field_of_view_edge_are_rejected() {
-        let (w, h) = (160u32, 120u32);
-        let k = Intrinsics {
-            width: w,
-            height: h,
-            fx: 150.0,
-            fy: 150.0,
-            cx: 79.5,
-            cy: 59.5,
-        };
-        let cam = Rigid([
-            [1.0, 0.0, 0.0, 0.0],
-            [0.0, -1.0, 0.0, 0.0],
-            [0.0, 0.0, -1.0, 0.6],
-            [0.0, 0.0, 0.0, 1.0],
-        ]);
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
         // The lens saw all but a 6-pixel blank margin (depth NaN there).
         let seen = |u: u32, v: u32| u >= 6 && v >= 6 && u + 6 < w && v + 6 < h;
         let mut depth = vec![0.6f32; (w * h) as usize];
