@@ -50,7 +50,7 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
     };
     if which == "segmentation" {
         // Both rigs' segmentation: the object cluster's outlier removal off,
-        // and at two radii and two shares.
+        // and at three radii and three shares.
         let seg = |outliers: Option<ClusterOutliers>| {
             let mut p = PerceiveParams::default();
             p.katana_segmentation.outliers = outliers;
@@ -79,7 +79,7 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
     }
     if which == "background" {
         // Both rigs' static-scene removal against the background depth: the
-        // defaults, off, and a one-pixel search (the tolerance each rig's).
+        // defaults, off, and the pixel itself only (the tolerance each rig's).
         let bg = |f: &dyn Fn(&mut SegmentParams)| {
             let mut p = PerceiveParams::default();
             f(&mut p.katana_segmentation);

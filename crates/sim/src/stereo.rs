@@ -33,6 +33,7 @@
 //! depend on the number of threads. The image noise is drawn from a ChaCha8
 //! stream per row seeded from `(seed, frame, row)` and the image (left/right).
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use rand::SeedableRng;
@@ -104,14 +105,14 @@ pub enum Prefilter {
 
 /// The images the matching cost compares: `left` and `right` themselves
 /// ([`Prefilter::None`]) or their clamped x-Sobel responses.
-pub fn prefiltered(image: &[u8], width: usize, height: usize, bm: &BlockMatching) -> Vec<u8> {
+pub fn prefiltered<'a>(image: &'a [u8], width: usize, height: usize, bm: &BlockMatching) -> Cow<'a, [u8]> {
     match bm.prefilter {
-        Prefilter::None => image.to_vec(),
+        Prefilter::None => Cow::Borrowed(image),
         Prefilter::XSobel => {
             let cap = i32::from(bm.prefilter_cap);
             let mut out = vec![cap as u8; image.len()];
             if width < 3 || height < 3 {
-                return out;
+                return Cow::Owned(out);
             }
             out.par_chunks_mut(width).enumerate().for_each(|(v, row)| {
                 if v == 0 || v + 1 >= height {
@@ -124,7 +125,7 @@ pub fn prefiltered(image: &[u8], width: usize, height: usize, bm: &BlockMatching
                     *o = (d.clamp(-cap, cap) + cap) as u8;
                 }
             });
-            out
+            Cow::Owned(out)
         }
     }
 }
@@ -1079,6 +1080,34 @@ mod tests {
                 prefilter_cap: 31,
             },
         }
+    }
+
+    #[test]
+    fn x_sobel_prefilter_is_opencvs_clamped_response() {
+        // A ramp of 3 grey levels per column: x-Sobel 2·6 + 6 + 6 = 24 inside,
+        // `cap` (zero response) on the border rows and columns; a step of
+        // 100 saturates at ±cap.
+        let (w, h) = (6usize, 4usize);
+        let ramp: Vec<u8> = (0..w * h).map(|i| (3 * (i % w)) as u8).collect();
+        let bm = params(100.0, 1.0, 10.0).matching;
+        let p = prefiltered(&ramp, w, h, &bm);
+        for v in 0..h {
+            for u in 0..w {
+                let inside = (1..w - 1).contains(&u) && (1..h - 1).contains(&v);
+                assert_eq!(p[v * w + u], if inside { 31 + 24 } else { 31 }, "({u},{v})");
+            }
+        }
+        let step: Vec<u8> = (0..w * h).map(|i| if i % w >= 3 { 100 } else { 0 }).collect();
+        let p = prefiltered(&step, w, h, &bm);
+        assert_eq!(&p[w..2 * w], &[31, 31, 62, 62, 31, 31]);
+        let falling: Vec<u8> = step.iter().map(|&x| 100 - x).collect();
+        assert_eq!(&prefiltered(&falling, w, h, &bm)[w..2 * w], &[31, 31, 0, 0, 31, 31]);
+        // `none` is the image itself, not a copy.
+        let raw = BlockMatching {
+            prefilter: Prefilter::None,
+            ..bm
+        };
+        assert!(matches!(prefiltered(&ramp, w, h, &raw), Cow::Borrowed(_)));
     }
 
     /// A band-limited random texture: value noise with 3-pixel cells.
