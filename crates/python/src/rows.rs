@@ -86,6 +86,25 @@ impl<'py> Matrix<'py> {
         )))
     }
 
+    /// `obj` read as [`Matrix::extract`] reads it when it is a non-empty 2-D
+    /// NumPy array of `float64` or `float32` with `cols` columns; `None` for
+    /// anything else, which the caller's validating path then converts or
+    /// rejects with scikit-learn's messages. This is the estimators' fast
+    /// path: it replaces the Python-side type, dtype and shape checks by
+    /// two type casts here.
+    pub(crate) fn extract_if_fast(obj: &Bound<'py, PyAny>, cols: usize, what: &str) -> PyResult<Option<Self>> {
+        let fits = |shape: &[usize]| shape[1] == cols && shape[0] > 0;
+        let fast = match obj.cast::<PyArray2<f64>>() {
+            Ok(a) => fits(a.shape()),
+            Err(_) => obj.cast::<PyArray2<f32>>().is_ok_and(|a| fits(a.shape())),
+        };
+        if fast {
+            Self::extract(obj, what).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
     /// The samples.
     pub(crate) fn rows(&self) -> Rows<'_> {
         match self {

@@ -358,6 +358,38 @@ impl SelfSupervisedCore {
         })
     }
 
+    /// The fast path of the estimator's `partial_fit`: one online step per
+    /// row, as [`partial_fit`](Self::partial_fit), when `x` and `y` are
+    /// non-empty 2-D float64 or float32 arrays of the learner's widths;
+    /// otherwise `False`, the learner untouched, and the caller validates
+    /// them. A single pair keeps the interpreter lock (one step is a few
+    /// microseconds, shorter than releasing and retaking it); a batch
+    /// releases it.
+    fn partial_fit_fast(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let (nin, nout) = self.dims();
+        let Some(mx) = Matrix::extract_if_fast(x, nin, "X")? else {
+            return Ok(false);
+        };
+        let Some(my) = Matrix::extract_if_fast(y, nout, "Y")? else {
+            return Ok(false);
+        };
+        let (xr, yr) = (mx.rows(), my.rows());
+        check_pairs(xr, yr, nin, nout)?;
+        self.classifier = None;
+        let model = &mut self.model;
+        if xr.len() == 1 {
+            guarded("partial_fit", || with_model!(model, l => train(l, xr, yr, &[0])))?;
+        } else {
+            py.detach(|| {
+                guarded("partial_fit", || {
+                    let order: Vec<usize> = (0..xr.len()).collect();
+                    with_model!(model, l => train(l, xr, yr, &order))
+                })
+            })?;
+        }
+        Ok(true)
+    }
+
     /// `epochs` passes over `(x, y)`, each in a new order, shuffled as
     /// `afford learn` shuffles its training pairs (from `seed`).
     fn fit_epochs(

@@ -301,12 +301,19 @@ impl SupervisedCore {
         self.train(py, xr, &labels, 1, None)
     }
 
-    /// One online update with the single sample `x` (one row) of class index `y`.
-    fn partial_fit_one(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: usize) -> PyResult<()> {
-        let mx = Matrix::extract(x, "X")?;
+    /// One online update with the single sample `x` of class index `y`: the
+    /// fast path of the estimators' one-sample `partial_fit`. Returns
+    /// `False`, the learner untouched, when `x` is not a one-row float64 or
+    /// float32 array of the fitted width (the caller then validates it);
+    /// raises `ValueError` for a bad class index or sample. The interpreter
+    /// lock is kept: one step is shorter than releasing and retaking it.
+    fn partial_fit_one(&mut self, x: &Bound<'_, PyAny>, y: usize) -> PyResult<bool> {
+        let Some(mx) = Matrix::extract_if_fast(x, self.model.dim(), "X")? else {
+            return Ok(false);
+        };
         let xr = mx.rows();
         if xr.len() != 1 {
-            return Err(value_error(format!("expected one sample, got {} rows", xr.len())));
+            return Ok(false);
         }
         if y >= self.classes {
             return Err(value_error(format!(
@@ -314,7 +321,15 @@ impl SupervisedCore {
                 self.classes
             )));
         }
-        self.train(py, xr, &[y], 1, None)
+        let row = xr.row(0);
+        check_sample(row, 0)?;
+        let model = &mut self.model;
+        guarded("fit", || {
+            model
+                .partial_fit(row, y)
+                .map_err(|e| value_error(format!("row 0: {e}")))
+        })?;
+        Ok(true)
     }
 
     /// `epochs` passes over `(x, y)`, the rows shuffled anew before every

@@ -130,10 +130,10 @@ class SelfSupervisedLearner(BaseEstimator):
         (fitted scaling ranges, planned length ``epochs × len(X)``)."""
         core = self.__dict__.get("_core")
         if core is not None:
-            nin, nout = self._dims
-            if not (is_fast_array(X, nin) and is_fast_array(Y, nout)):
+            # The core checks the arrays' types, dtypes and widths itself.
+            if not core.partial_fit_fast(X, Y):
                 X, Y = self._views(X, Y)
-            core.partial_fit(X, Y)
+                core.partial_fit(X, Y)
             return self
         Xv, Yv = self._views(X, Y)
         epochs = self._epochs(len(Xv))

@@ -61,12 +61,12 @@ class _LVQBase(ClassifierMixin, BaseEstimator):
         if core is not None:
             # Fast path for a fitted classifier: one sample or a batch as a
             # float ndarray goes straight to the core, which checks it.
+            if type(y) is np.ndarray and y.shape == (1,):
+                # One sample: the core checks X's type, dtype and shape itself.
+                i = self._index.get(y[0])
+                if i is not None and core.partial_fit_one(X, i):
+                    return self
             if is_fast_array(X, self.n_features_in_):
-                if len(X) == 1 and type(y) is np.ndarray and y.shape == (1,):
-                    i = self._index.get(y[0])
-                    if i is not None:
-                        core.partial_fit_one(X, i)
-                        return self
                 core.partial_fit(X, self._encode(y))
                 return self
             X, y = validate_data(self, X, y, reset=False, **ARRAY_KW)
