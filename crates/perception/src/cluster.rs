@@ -287,9 +287,62 @@ pub fn euclidean_components(points: &[[f32; 3]], radius: f64) -> (Vec<usize>, Ve
     )
 }
 
+/// Whether each of `points` lies within `radius` (m) of some point of
+/// `reference`, through a uniform hash grid of cell `radius` over the
+/// reference. Non-finite points are never near; an empty reference or a
+/// radius that is not finite and positive makes every answer `false`.
+pub fn near_points(points: &[[f32; 3]], reference: &[[f32; 3]], radius: f64) -> Vec<bool> {
+    if reference.is_empty() || !(radius.is_finite() && radius > 0.0) {
+        return vec![false; points.len()];
+    }
+    let mut grid: HashMap<Cell, Vec<[f64; 3]>> = HashMap::new();
+    for p in reference.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+        let p = p.map(f64::from);
+        grid.entry(cell_of(p, radius)).or_default().push(p);
+    }
+    let r2 = radius * radius;
+    points
+        .iter()
+        .map(|p| {
+            if !p.iter().all(|x| x.is_finite()) {
+                return false;
+            }
+            let p = p.map(f64::from);
+            let (cx, cy, cz) = cell_of(p, radius);
+            (-1..=1).any(|dx| {
+                (-1..=1).any(|dy| {
+                    (-1..=1).any(|dz| {
+                        grid.get(&(cx + dx, cy + dy, cz + dz))
+                            .is_some_and(|b| b.iter().any(|&q| d2(p, q) <= r2))
+                    })
+                })
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn near_points_is_within_the_radius_of_the_reference() {
+        let reference = [[0.0f32, 0.0, 0.0], [0.1, 0.0, 0.0]];
+        let points = [
+            [0.0f32, 0.0, 0.0099],  // 9.9 mm from the first
+            [0.0, 0.0101, 0.0],     // 10.1 mm from it
+            [0.105, 0.004, 0.0],    // 6.4 mm from the second
+            [0.05, 0.0, 0.0],       // between them, 5 cm from both
+            [f32::NAN, 0.0, 0.0],   // not a point
+            [-0.0095, -0.001, 0.0], // across a cell boundary, 9.6 mm
+        ];
+        assert_eq!(
+            near_points(&points, &reference, 0.01),
+            [true, false, true, false, false, true]
+        );
+        assert_eq!(near_points(&points, &[], 0.01), [false; 6]);
+        assert_eq!(near_points(&points, &reference, 0.0), [false; 6]);
+    }
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

@@ -54,6 +54,7 @@
 
 use image::RgbImage;
 
+use crate::cloud::DepthImage;
 use crate::error::{PerceptionError, Result};
 use crate::tracking::foreground::{foreground_rgb, ForegroundParams, Rect, WindowMask};
 use crate::trajectory::ImageWindow;
@@ -87,6 +88,18 @@ pub struct ContactParams {
     pub min_jump: f64,
     /// Frames at the start that are not tested (they only feed the mean).
     pub warm_up: usize,
+    /// With an RGB-D video ([`detect_contact_rgbd`]): a pixel whose depth
+    /// changed by more than this (m) since the previous frame is foreground
+    /// too, besides the colour test — meant for a brown box on the wooden
+    /// table, which changes colour too little between frames where it
+    /// moves, while its edges change depth by its height. `None` (the
+    /// default): colour only. On the KUKA tuning set the depth test found
+    /// contact early (the Kinect's flickering depth edges and the arm's own
+    /// depth change): at 5 mm 23 of 80 trials failed and 48.8 % were within
+    /// ±3 frames, at 10 mm 3 failed and 78.8 % were within, at 20 mm it
+    /// changed nothing (colour only: 5 failed, 93.8 % within; crate
+    /// README), so it is off.
+    pub depth_change: Option<f64>,
 }
 
 impl Default for ContactParams {
@@ -99,6 +112,7 @@ impl Default for ContactParams {
             relative_jump: 1.0,
             min_jump: 0.024,
             warm_up: 2,
+            depth_change: None,
         }
     }
 }
@@ -125,6 +139,11 @@ impl ContactParams {
             return Err(PerceptionError::InvalidInput(
                 "ContactParams::warm_up must be ≥ 1 (the mean needs a frame)".into(),
             ));
+        }
+        if let Some(d) = self.depth_change {
+            if !(d.is_finite() && d > 0.0) {
+                return bad("depth_change", d);
+            }
         }
         if !(self.dilation.is_finite() && (0.0..=0.5).contains(&self.dilation)) {
             return Err(PerceptionError::InvalidInput(format!(
@@ -231,6 +250,22 @@ fn dilation_radius(win: &ImageWindow, fraction: f64) -> u32 {
     }
 }
 
+/// Marks the pixels of `mask`'s window whose depth differs by more than
+/// `tau` between `now` and `before` (both finite and positive).
+fn add_depth_change(mask: &mut WindowMask, now: &DepthImage, before: &DepthImage, tau: f32) {
+    let r = mask.rect;
+    let w = now.width as usize;
+    for y in 0..r.height as usize {
+        let row = (r.y0 as usize + y) * w + r.x0 as usize;
+        for x in 0..r.width as usize {
+            let (a, b) = (now.data[row + x], before.data[row + x]);
+            if a > 0.0 && b > 0.0 && (a - b).abs() > tau {
+                mask.data[y * r.width as usize + x] = true;
+            }
+        }
+    }
+}
+
 /// Sec. 6.2.2.2: the first frame of arm–object contact in a video.
 ///
 /// `windows[i]` is the object's window in frame `i` (e.g. the refined
@@ -243,7 +278,29 @@ pub fn detect_contact(
     reference: Reference<'_>,
     params: &ContactParams,
 ) -> Result<ContactDetection> {
+    detect_contact_rgbd(frames, &[], windows, reference, params)
+}
+
+/// [`detect_contact`] on an RGB-D video: `depths[i]`, registered to
+/// `frames[i]` (same size), adds the pixels whose depth changed by more than
+/// [`ContactParams::depth_change`] since the previous frame (both depths
+/// valid) to the colour test's foreground. `depths` empty: colour only, as
+/// [`detect_contact`].
+pub fn detect_contact_rgbd(
+    frames: &[&RgbImage],
+    depths: &[&DepthImage],
+    windows: &[ImageWindow],
+    reference: Reference<'_>,
+    params: &ContactParams,
+) -> Result<ContactDetection> {
     params.validate()?;
+    if !depths.is_empty() && depths.len() != frames.len() {
+        return Err(PerceptionError::InvalidInput(format!(
+            "{} frames but {} depth images",
+            frames.len(),
+            depths.len()
+        )));
+    }
     if frames.len() != windows.len() {
         return Err(PerceptionError::InvalidInput(format!(
             "{} frames but {} windows",
@@ -261,6 +318,13 @@ pub fn detect_contact(
             f.dimensions()
         )));
     }
+    if let Some((i, d)) = depths.iter().enumerate().find(|(_, d)| (d.width, d.height) != (w, h)) {
+        return Err(PerceptionError::InvalidInput(format!(
+            "depths[{i}] is {}×{}, the frames are {w}×{h}",
+            d.width, d.height
+        )));
+    }
+    let depth_change = params.depth_change.filter(|_| !depths.is_empty());
     if let Reference::Background(b) = reference {
         if b.dimensions() != (w, h) {
             return Err(PerceptionError::InvalidInput(format!(
@@ -287,7 +351,10 @@ pub fn detect_contact(
                     Reference::PreviousFrame => frames[i - 1],
                     Reference::Background(b) => b,
                 };
-                let mask = foreground_rgb(frames[i], reference, rect, &params.foreground)?;
+                let mut mask = foreground_rgb(frames[i], reference, rect, &params.foreground)?;
+                if let (Some(tau), Some(prev)) = (depth_change, i.checked_sub(1)) {
+                    add_depth_change(&mut mask, depths[i], depths[prev], tau as f32);
+                }
                 largest_component_area(&mask, dilation_radius(win, params.dilation))
             }
         };
@@ -377,5 +444,85 @@ mod tests {
             &ContactParams::default()
         )
         .is_err());
+    }
+
+    /// A box the colour of the table (the coffee box on the laminate) is
+    /// pushed from frame 6 on by an arm moving 3 pixels a frame throughout:
+    /// the colour difference shows only the arm, the depth difference the
+    /// box's moving edges as well.
+    #[test]
+    fn depth_change_finds_the_contact_colour_misses() {
+        let table = image::Rgb([150, 100, 60]);
+        let on_box = |i: u32, x: u32, y: u32| {
+            let ox = x as i64 - (45 + 3 * i.saturating_sub(5)) as i64;
+            (0..16).contains(&ox) && (10..46).contains(&y)
+        };
+        let arm = |i: u32, x: u32, y: u32| (x as i64 - (29 + 3 * i) as i64).abs() <= 1 && (24..32).contains(&y);
+        let frames: Vec<RgbImage> = (0..12)
+            .map(|i| {
+                RgbImage::from_fn(
+                    120,
+                    60,
+                    |x, y| {
+                        if arm(i, x, y) {
+                            image::Rgb([40, 40, 40])
+                        } else {
+                            table
+                        }
+                    },
+                )
+            })
+            .collect();
+        let depths: Vec<DepthImage> = (0..12)
+            .map(|i| {
+                let data = (0..60u32)
+                    .flat_map(|y| (0..120u32).map(move |x| (x, y)))
+                    .map(|(x, y)| {
+                        if arm(i, x, y) {
+                            1.0
+                        } else if on_box(i, x, y) {
+                            1.25
+                        } else {
+                            1.3
+                        }
+                    })
+                    .collect();
+                DepthImage::new(120, 60, data).unwrap()
+            })
+            .collect();
+        let refs: Vec<&RgbImage> = frames.iter().collect();
+        let drefs: Vec<&DepthImage> = depths.iter().collect();
+        let windows: Vec<ImageWindow> = (0..12u32)
+            .map(|i| ImageWindow {
+                centre: [52.5 + 3.0 * i.saturating_sub(5) as f64, 27.5],
+                half_size: [22.0, 20.0],
+            })
+            .collect();
+        let p = ContactParams {
+            depth_change: Some(0.01),
+            ..Default::default()
+        };
+        let colour = detect_contact(&refs, &windows, Reference::PreviousFrame, &p).unwrap();
+        assert_eq!(colour.contact, None, "{colour:?}");
+        let rgbd = detect_contact_rgbd(&refs, &drefs, &windows, Reference::PreviousFrame, &p).unwrap();
+        assert_eq!(rgbd.contact, Some(6), "{rgbd:?}");
+        // Turned off, the depths are ignored; of the wrong count or size, an error.
+        let off = ContactParams {
+            depth_change: None,
+            ..p
+        };
+        let d = detect_contact_rgbd(&refs, &drefs, &windows, Reference::PreviousFrame, &off).unwrap();
+        assert_eq!(d, colour);
+        assert!(detect_contact_rgbd(&refs, &drefs[..3], &windows, Reference::PreviousFrame, &p).is_err());
+        let small = DepthImage::new(2, 2, vec![1.0; 4]).unwrap();
+        let mut wrong = drefs.clone();
+        wrong[4] = &small;
+        let e = detect_contact_rgbd(&refs, &wrong, &windows, Reference::PreviousFrame, &p).unwrap_err();
+        assert!(e.to_string().contains("depths[4]"), "{e}");
+        let bad = ContactParams {
+            depth_change: Some(-1.0),
+            ..p
+        };
+        assert!(detect_contact_rgbd(&refs, &drefs, &windows, Reference::PreviousFrame, &bad).is_err());
     }
 }

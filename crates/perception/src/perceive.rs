@@ -12,20 +12,26 @@
 //!   from contact on) and E^d (appearance change).
 //! * **KUKA/Kinect** (Sec. 6.1.2): an RGB-D camera with colour and depth in
 //!   `before/` and `after/` and an RGB-D video. Object features O^c; the
-//!   object cloud is tracked through the depth video, and the effect features
-//!   are E^b (3-D motion from contact on) and E^c (O^c after − O^c before).
+//!   object cloud is tracked through the depth video, contact found by the
+//!   explosion-of-movement test on the colour video (a depth-change test
+//!   can be added, [`crate::contact::ContactParams::depth_change`]), and
+//!   the effect features are
+//!   E^b (3-D motion from contact on) and E^c (O^c after − O^c before). The
+//!   `after/` frame is segmented expecting the object where the tracker left
+//!   it ([`PerceiveParams::after_from_tracker`]): the hand may still touch
+//!   it there.
 
 use image::{GrayImage, RgbImage};
 
 use crate::cloud::DepthImage;
-use crate::contact::{detect_contact, ContactParams, Reference};
+use crate::contact::{detect_contact, detect_contact_rgbd, ContactParams, Reference};
 use crate::effect::{appearance_features, motion_features_a, motion_features_b, shape_change_features, EffectParams};
 use crate::error::{PerceptionError, Result};
 use crate::features::FeatureVector;
 use crate::features3d::{object_features_b, object_features_c};
 use crate::graphcut::ImageRef;
 use crate::recording::{Recording, Stage, Video};
-use crate::segment::{segment, Frame, SegmentParams, Segmentation};
+use crate::segment::{segment_expecting, Frame, SegmentParams, Segmentation};
 use crate::shape2d::{shape2d, BinaryMask, SHAPE2D_NAMES};
 use crate::tracking::{
     resample_image, track_cloud, track_colour, CloudTrackParams, ColourFrame, ColourTrackParams, DepthFrame,
@@ -58,6 +64,12 @@ pub struct PerceiveParams {
     pub contact: ContactParams,
     /// Effect features.
     pub effect: EffectParams,
+    /// KUKA: segment the after-push frame expecting the object where the
+    /// depth tracker left it ([`crate::segment::segment_expecting`] with
+    /// the tracked model at the last frame's pose), so that an object the
+    /// hand still touches is told from the arm. `false`: the after frame is
+    /// segmented as the before frame. Default `true`.
+    pub after_from_tracker: bool,
 }
 
 impl Default for PerceiveParams {
@@ -69,6 +81,7 @@ impl Default for PerceiveParams {
             cloud_tracking: CloudTrackParams::default(),
             contact: ContactParams::default(),
             effect: EffectParams::default(),
+            after_from_tracker: true,
         }
     }
 }
@@ -103,6 +116,7 @@ fn segment_still(
     background: Option<&DepthImage>,
     field_of_view: Option<&BinaryMask>,
     params: &SegmentParams,
+    expected: &[[f32; 3]],
 ) -> Result<Segmentation> {
     let depth = still
         .depth
@@ -113,7 +127,7 @@ fn segment_still(
         (None, Some(c)) => Some(ImageRef::Rgb(c)),
         _ => None,
     };
-    segment(
+    segment_expecting(
         &Frame {
             depth,
             intrinsics: &still.camera.intrinsics,
@@ -123,6 +137,7 @@ fn segment_still(
             background,
         },
         params,
+        expected,
     )
 }
 
@@ -201,7 +216,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         .still(Stage::Background, &still.camera.name)
         .ok()
         .and_then(|s| s.depth.as_ref());
-    let before = segment_still(still, background_depth, field_of_view.as_ref(), &seg_params)?;
+    let before = segment_still(still, background_depth, field_of_view.as_ref(), &seg_params, &[])?;
     let Some(Video {
         camera: video_cam,
         frames,
@@ -271,8 +286,6 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
             })
         }
         Rig::Kuka => {
-            let after_still = rec.still(Stage::After, &still.camera.name)?;
-            let after = segment_still(after_still, background_depth, field_of_view.as_ref(), &seg_params)?;
             let depths = frames
                 .iter()
                 .map(|f| {
@@ -291,11 +304,26 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
                 ..params.cloud_tracking
             };
             let tracking = track_cloud(&df, &k, &video_cam.camera_to_world, &before.object, &cloud_params)?;
+            // After the push the hand may still touch the object: the
+            // tracked model at its last pose tells the object from the arm.
+            let after_still = rec.still(Stage::After, &still.camera.name)?;
+            let expected = if params.after_from_tracker {
+                tracking.model_at(tracking.poses.len().saturating_sub(1))
+            } else {
+                Vec::new()
+            };
+            let after = segment_still(
+                after_still,
+                background_depth,
+                field_of_view.as_ref(),
+                &seg_params,
+                &expected,
+            )?;
             let trajectory = tracking.trajectory;
             let orientations = tracking.poses.iter().map(|p| p.orientation).collect();
             let windows = windows_of(&trajectory, "depth tracker")?;
             let contact_frame =
-                detect_contact(&colour, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+                detect_contact_rgbd(&colour, &depths, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
             let moving = trajectory.since_frame(contact_frame);
             let oc_before = object_features_c(&before.object.points)?;
             let oc_after = object_features_c(&after.object.points)?;

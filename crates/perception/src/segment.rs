@@ -57,7 +57,7 @@ use image::GrayImage;
 use imageproc::distance_transform::Norm;
 
 use crate::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
-use crate::cluster::{euclidean_components, mean_shift, MeanShiftParams};
+use crate::cluster::{euclidean_components, mean_shift, near_points, MeanShiftParams};
 use crate::error::{PerceptionError, Result};
 use crate::graphcut::{graph_cut, GraphCutParams, ImageRef, Seed, SeedMap};
 use crate::plane::{ransac_plane, Plane, RansacParams};
@@ -109,6 +109,20 @@ pub struct BackgroundDepth {
     /// Half-side of the square pixel window searched in the background (L∞,
     /// pixels): stereo and Kinect depth are sparse and noisy in both frames.
     pub radius: u32,
+}
+
+/// Where [`segment_expecting`] looks for the expected object's points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExpectedScope {
+    /// Every candidate: only the points near the expected object are kept,
+    /// in any region; the rest (the hand beside the object, whose region
+    /// the sensor's holes part from the arm's, so that it stops short of
+    /// the border) is dropped as the arm.
+    Everywhere,
+    /// Only the regions reaching the border: of those, the points near the
+    /// expected object are kept (the object the hand touches, one region
+    /// with the arm); other regions are treated as in [`segment`].
+    BorderRegions,
 }
 
 /// Which pipeline [`segment`] runs (Sec. 6.2.1.1).
@@ -175,6 +189,16 @@ pub struct SegmentParams {
     /// border are dropped (the arm enters the view from outside); `None`
     /// keeps them. Default `Some(2)`.
     pub border_margin: Option<u32>,
+    /// Step 3, with an expected object ([`segment_expecting`]): points
+    /// within this distance (m) of the expected object's points are object
+    /// candidates (see [`SegmentParams::expected_scope`] for which). Default
+    /// 6 mm, chosen on the KUKA tuning seeds 0–1 from 6, 10 and 15 mm (the
+    /// after-push IoU median 0.969, 0.947, 0.925: the larger radii take in
+    /// the hand beside the object; crate README).
+    pub expected_radius: f64,
+    /// Step 3, with an expected object: which candidates must lie near it.
+    /// Default [`ExpectedScope::Everywhere`].
+    pub expected_scope: ExpectedScope,
     /// Step 3: regions with fewer points are dropped as noise. Default 30.
     pub min_region_points: usize,
     /// Step 3: mean shift; the bandwidth θ is "relatively large" so that an
@@ -237,6 +261,8 @@ impl SegmentParams {
             }),
             link_distance: 0.02,
             border_margin: Some(2),
+            expected_radius: 0.006,
+            expected_scope: ExpectedScope::Everywhere,
             min_region_points: 30,
             mean_shift: MeanShiftParams {
                 bandwidth: 0.15,
@@ -299,6 +325,12 @@ impl SegmentParams {
             return bad(
                 "max_height",
                 format!("must be finite and > min_height, got {}", self.max_height),
+            );
+        }
+        if !(self.expected_radius.is_finite() && self.expected_radius > 0.0) {
+            return bad(
+                "expected_radius",
+                format!("must be finite and > 0, got {}", self.expected_radius),
             );
         }
         if !(self.link_distance.is_finite() && self.link_distance > 0.0) {
@@ -529,6 +561,22 @@ fn to_gray(mask: &BinaryMask) -> GrayImage {
 /// # Ok::<(), afford_perception::PerceptionError>(())
 /// ```
 pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation> {
+    segment_expecting(frame, params, &[])
+}
+
+/// [`segment`] where the object is expected near `expected` (table-frame
+/// points): e.g. the after-push frame, with the depth tracker's model at its
+/// last pose ([`crate::tracking::CloudTracking::model_at`]). A region
+/// reaching the image border is the arm — unless the arm still touches the
+/// object, when arm and object are one region — and the hand resting on the
+/// object may be a region of its own, parted from the arm's by the sensor's
+/// holes. So only the points within [`SegmentParams::expected_radius`] of
+/// `expected` are kept as object candidates ([`ExpectedScope::Everywhere`];
+/// [`ExpectedScope::BorderRegions`]: only in the regions reaching the
+/// border, other regions as in [`segment`]); the rest is dropped (and, in
+/// [`Mode::GraphCut`], seeds the background). With `expected` empty this
+/// is [`segment`].
+pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[[f32; 3]]) -> Result<Segmentation> {
     params.validate()?;
     let k = frame.intrinsics;
     let (w, h) = (k.width, k.height);
@@ -615,10 +663,24 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
         }
     }
     let rejected_regions = at_border.iter().filter(|&&b| b).count();
+    // With an expected object: which candidates lie near it, and whether
+    // only those are kept everywhere or only in the border regions.
+    let everywhere = !expected.is_empty() && params.expected_scope == ExpectedScope::Everywhere;
+    let near_expected = if expected.is_empty() || (rejected_regions == 0 && !everywhere) {
+        vec![false; cand.len()]
+    } else {
+        let pts: Vec<[f32; 3]> = cand.iter().map(|&i| cloud.points[i]).collect();
+        near_points(&pts, expected, params.expected_radius)
+    };
+    let dropped = |c: usize| (at_border[region[c] as usize] || everywhere) && !near_expected[c];
     let kept: Vec<usize> = (0..cand.len())
         .filter(|&c| {
             let r = region[c] as usize;
-            !at_border[r] && size[r] >= params.min_region_points
+            if at_border[r] || everywhere {
+                near_expected[c]
+            } else {
+                size[r] >= params.min_region_points
+            }
         })
         .map(|c| cand[c])
         .collect();
@@ -713,7 +775,7 @@ pub fn segment(frame: &Frame<'_>, params: &SegmentParams) -> Result<Segmentation
                 .filter(|&i| heights[i].abs() <= params.background_seed_height && in_roi(i))
                 .chain(
                     (0..cand.len())
-                        .filter(|&c| at_border[region[c] as usize])
+                        .filter(|&c| dropped(c))
                         .map(|c| cand[c])
                         .filter(|&i| in_roi(i)),
                 )
@@ -932,6 +994,147 @@ mod tests {
         let small = DepthImage::new(2, 2, vec![0.6; 4]).unwrap();
         let e = segment(&frame(Some(&small)), &p).unwrap_err().to_string();
         assert!(e.contains("background depth"), "{e}");
+    }
+
+    /// After the push the hand may still touch the object: box and arm are
+    /// one region reaching the border, dropped as the arm — unless the
+    /// object is expected there (the tracked model), when the region's
+    /// points near it are the object and only the rest is the arm.
+    #[test]
+    fn an_expected_object_the_arm_touches_is_kept_and_the_arm_dropped() {
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
+        // A box 3 cm high (pixels 90..110 × 50..70), and an arm 2 cm high
+        // from the left edge up to the box's left side, touching it.
+        let object = |u: u32, v: u32| (90..110).contains(&u) && (50..70).contains(&v);
+        let arm = |u: u32, v: u32| u < 90 && (55..65).contains(&v);
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        let mut expected = Vec::new();
+        for v in 0..h {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if arm(u, v) {
+                    depth[i] = 0.58;
+                    grey.put_pixel(u, v, image::Luma([30]));
+                }
+                if object(u, v) {
+                    depth[i] = 0.57;
+                    grey.put_pixel(u, v, image::Luma([200]));
+                    // The tracker's model: the box's top, 2 mm off.
+                    let z = 0.57f32;
+                    let x = (u as f32 - k.cx) / k.fx * z + 0.002;
+                    let y = -(v as f32 - k.cy) / k.fy * z;
+                    expected.push([x, y, 0.6 - z]);
+                }
+            }
+        }
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let frame = Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view: None,
+            background: None,
+        };
+        let p = SegmentParams {
+            workspace: None,
+            ..SegmentParams::kuka()
+        };
+        // As the before frame: one region at the border, no object.
+        let e = segment(&frame, &p).unwrap_err().to_string();
+        assert!(e.contains("reaching the image border"), "{e}");
+        assert!(segment_expecting(&frame, &p, &[]).is_err());
+        // Expecting the box: the box, all of it, and none of the arm but
+        // the pixels within the radius of the box's side.
+        let seg = segment_expecting(&frame, &p, &expected).unwrap();
+        let (mut on_object, mut on_arm) = (0usize, 0usize);
+        for (i, &m) in seg.mask.data.iter().enumerate() {
+            let (u, v) = (i as u32 % w, i as u32 / w);
+            on_object += (m && object(u, v)) as usize;
+            on_arm += (m && arm(u, v)) as usize;
+        }
+        assert!(on_object >= 390, "{on_object} of 400 box pixels");
+        // 6 mm at 0.58 m is 1.6 pixels: at most two columns of the arm.
+        assert!(on_arm <= 20, "{on_arm} arm pixels");
+        // An expected object far from the region keeps nothing of it.
+        let far: Vec<[f32; 3]> = expected.iter().map(|p| [p[0] + 0.2, p[1], p[2]]).collect();
+        assert!(segment_expecting(&frame, &p, &far).is_err());
+        // The radius is validated.
+        let bad = SegmentParams {
+            expected_radius: 0.0,
+            ..p
+        };
+        let e = segment_expecting(&frame, &bad, &expected).unwrap_err().to_string();
+        assert!(e.contains("expected_radius"), "{e}");
+    }
+
+    /// The hand resting on the box after the push, parted from the arm by
+    /// a hole in the depth (so its region stops short of the border): in
+    /// the regions reaching the border only, it stays and joins the box's
+    /// cluster; expecting the box everywhere, it is dropped.
+    #[test]
+    fn a_hand_parted_from_the_arm_is_dropped_expecting_the_object_everywhere() {
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
+        let object = |u: u32, v: u32| (90..110).contains(&u) && (50..70).contains(&v);
+        let hand = |u: u32, v: u32| (70..90).contains(&u) && (52..68).contains(&v);
+        let arm = |u: u32, v: u32| u < 66 && (55..65).contains(&v);
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        let mut expected = Vec::new();
+        for v in 0..h {
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if (66..70).contains(&u) && (55..65).contains(&v) {
+                    depth[i] = f32::NAN; // the Kinect's shadow between arm and hand
+                }
+                if arm(u, v) || hand(u, v) {
+                    depth[i] = 0.55;
+                    grey.put_pixel(u, v, image::Luma([30]));
+                }
+                if object(u, v) {
+                    depth[i] = 0.57;
+                    grey.put_pixel(u, v, image::Luma([200]));
+                    let z = 0.57f32;
+                    let x = (u as f32 - k.cx) / k.fx * z;
+                    let y = -(v as f32 - k.cy) / k.fy * z;
+                    expected.push([x, y, 0.6 - z]);
+                }
+            }
+        }
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let frame = Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view: None,
+            background: None,
+        };
+        let p = SegmentParams {
+            workspace: None,
+            ..SegmentParams::kuka()
+        };
+        let on = |s: &Segmentation| {
+            let (mut on_object, mut on_hand) = (0usize, 0usize);
+            for (i, &m) in s.mask.data.iter().enumerate() {
+                let (u, v) = (i as u32 % w, i as u32 / w);
+                on_object += (m && object(u, v)) as usize;
+                on_hand += (m && hand(u, v)) as usize;
+            }
+            (on_object, on_hand)
+        };
+        let border_only = SegmentParams {
+            expected_scope: ExpectedScope::BorderRegions,
+            ..p
+        };
+        let (_, on_hand) = on(&segment_expecting(&frame, &border_only, &expected).unwrap());
+        assert!(on_hand > 200, "{on_hand} hand pixels");
+        let (on_object, on_hand) = on(&segment_expecting(&frame, &p, &expected).unwrap());
+        assert!(on_object >= 390, "{on_object} of 400 box pixels");
+        assert!(on_hand <= 40, "{on_hand} hand pixels");
     }
 
     /// An undistorted frame's blank margin is the recorded image's border:

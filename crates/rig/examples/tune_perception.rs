@@ -11,13 +11,13 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
 
 use afford_perception::perceive::PerceiveParams;
-use afford_perception::segment::{ClusterOutliers, SegmentParams};
+use afford_perception::segment::{ClusterOutliers, ExpectedScope, SegmentParams};
 use afford_perception::tracking::foreground::{ForegroundParams, ShadowParams};
 use afford_rig::perception_score::{csv_row, plan, score_trial_under, summarise, ScoreTrial, TrialScore, CSV_HEADER};
 use afford_sim::scene::{Scene, Sensors};
@@ -76,6 +76,44 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
             out.push((format!("graph cut data weight {mu:.1}"), p));
         }
         return out;
+    }
+    if which == "after" {
+        // KUKA's after-push segmentation: as the before frame, and expecting
+        // the tracked model in the border regions only or everywhere, at
+        // three radii.
+        let off = PerceiveParams {
+            after_from_tracker: false,
+            ..Default::default()
+        };
+        let mut out = vec![("after as before".to_string(), off)];
+        for (scope, name) in [
+            (ExpectedScope::BorderRegions, "border regions"),
+            (ExpectedScope::Everywhere, "everywhere"),
+        ] {
+            for radius in [0.006, 0.01, 0.015] {
+                let mut p = PerceiveParams::default();
+                p.kuka_segmentation.expected_scope = scope;
+                p.kuka_segmentation.expected_radius = radius;
+                out.push((format!("expecting, {name}, {:.0} mm", radius * 1000.0), p));
+            }
+        }
+        return out;
+    }
+    if which == "depth-contact" {
+        // KUKA's contact test on the RGB-D video: colour only, and with the
+        // depth change at three thresholds.
+        return [None, Some(0.005), Some(0.01), Some(0.02)]
+            .into_iter()
+            .map(|depth_change| {
+                let mut p = PerceiveParams::default();
+                p.contact.depth_change = depth_change;
+                let name = match depth_change {
+                    None => "contact on colour only".to_string(),
+                    Some(d) => format!("contact on colour + depth change > {:.0} mm", d * 1000.0),
+                };
+                (name, p)
+            })
+            .collect();
     }
     if which == "background" {
         // Both rigs' static-scene removal against the background depth: the
@@ -188,12 +226,13 @@ fn main() {
             }
             let s = summarise(&col);
             println!(
-                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
+                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  after-push IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
                 scene.name,
                 name,
                 s.failures,
                 s.trials,
                 s.iou_median.unwrap_or(f64::NAN),
+                s.after_iou_median.unwrap_or(f64::NAN),
                 100.0 * s.final_median.unwrap_or(f64::NAN),
                 100.0 * s.contact_within_3.unwrap_or(f64::NAN),
             );

@@ -88,6 +88,8 @@ pub struct TrialScore {
     pub outcome: String,
     /// Pre-push mask IoU.
     pub iou: Option<f64>,
+    /// After-push mask IoU (the rigs that segment the `after` frame: KUKA).
+    pub after_iou: Option<f64>,
     /// Centroid RMSE over the tracked frames (m).
     pub centroid_rmse: Option<f64>,
     /// Position error at the last tracked frame (m).
@@ -135,8 +137,19 @@ pub fn truth_at(g: &GroundTruth, t: f64) -> Option<[f64; 3]> {
 }
 
 fn iou(p: &TrialPerception, trial: &Trial) -> Option<f64> {
-    let truth = trial.truth.before_masks.iter().find(|m| m.camera == p.camera)?;
-    let mask = &p.before.mask;
+    mask_iou(&p.before.mask, &trial.truth.before_masks, &p.camera)
+}
+
+fn after_iou(p: &TrialPerception, trial: &Trial) -> Option<f64> {
+    mask_iou(&p.after.as_ref()?.mask, &trial.truth.after_masks, &p.camera)
+}
+
+fn mask_iou(
+    mask: &afford_perception::shape2d::BinaryMask,
+    masks: &[afford_sim::capture::InstanceMask],
+    camera: &str,
+) -> Option<f64> {
+    let truth = masks.iter().find(|m| m.camera == camera)?;
     if mask.width != truth.width || mask.height != truth.height {
         return None;
     }
@@ -229,6 +242,7 @@ fn score_perceived(
             .and_then(|v| v.get("kind").and_then(|k| k.as_str()).map(str::to_string))
             .unwrap_or_else(|| format!("{:?}", g.outcome)),
         iou: None,
+        after_iou: None,
         centroid_rmse: None,
         final_error: None,
         contact_frame: None,
@@ -242,6 +256,7 @@ fn score_perceived(
         Err(e) => s.failure = Some(e.to_string()),
         Ok(p) => {
             s.iou = iou(&p, trial);
+            s.after_iou = after_iou(&p, trial);
             let errors: Vec<f64> = p
                 .trajectory
                 .points
@@ -288,7 +303,8 @@ pub fn score_all(
 }
 
 /// Header of the per-trial CSV.
-pub const CSV_HEADER: &str = "scene,object,pose,push,seed,video,sensors,outcome,iou,centroid_rmse_m,final_error_m,\
+pub const CSV_HEADER: &str =
+    "scene,object,pose,push,seed,video,sensors,outcome,iou,after_iou,centroid_rmse_m,final_error_m,\
 contact_frame,true_contact_frame,contact_error_frames,failure,simulate_s,perceive_s\n";
 
 fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
@@ -307,7 +323,7 @@ fn quoted(s: &str) -> String {
 pub fn csv_row(s: &TrialScore) -> String {
     let f = |v: &Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}\n",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}\n",
         s.scene,
         s.object,
         s.pose,
@@ -317,6 +333,7 @@ pub fn csv_row(s: &TrialScore) -> String {
         s.sensors,
         s.outcome,
         f(&s.iou),
+        f(&s.after_iou),
         f(&s.centroid_rmse),
         f(&s.final_error),
         opt(&s.contact_frame),
@@ -341,6 +358,8 @@ pub struct Summary {
     pub iou_at_least_080: Option<f64>,
     /// 5th percentile of the IoU (the value 95 % of trials reach).
     pub iou_p5: Option<f64>,
+    /// Median after-push IoU over the trials that have one (KUKA).
+    pub after_iou_median: Option<f64>,
     /// Median centroid RMSE (m).
     pub rmse_median: Option<f64>,
     /// Median final-position error (m).
@@ -365,6 +384,7 @@ fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
 /// Summarises scored trials.
 pub fn summarise(rows: &[TrialScore]) -> Summary {
     let mut ious: Vec<f64> = rows.iter().filter_map(|r| r.iou).collect();
+    let mut after: Vec<f64> = rows.iter().filter_map(|r| r.after_iou).collect();
     let mut rmse: Vec<f64> = rows.iter().filter_map(|r| r.centroid_rmse).collect();
     let mut fin: Vec<f64> = rows.iter().filter_map(|r| r.final_error).collect();
     let touched: Vec<&TrialScore> = rows.iter().filter(|r| r.true_contact_frame.is_some()).collect();
@@ -380,6 +400,7 @@ pub fn summarise(rows: &[TrialScore]) -> Summary {
         iou_median: quantile(&mut ious, 0.5),
         iou_at_least_080: at_least,
         iou_p5: quantile(&mut ious, 0.05),
+        after_iou_median: quantile(&mut after, 0.5),
         rmse_median: quantile(&mut rmse, 0.5),
         final_median: quantile(&mut fin, 0.5),
         contact_within_3: (!touched.is_empty()).then(|| within as f64 / touched.len() as f64),
@@ -392,18 +413,20 @@ pub fn summarise(rows: &[TrialScore]) -> Summary {
 }
 
 /// The summary as a Markdown table row: trials, failures, IoU median, IoU ≥
-/// 0.8, centroid RMSE median (cm), final error median (cm), contact ±3.
+/// 0.8, after-push IoU median, centroid RMSE median (cm), final error median
+/// (cm), contact ±3.
 pub fn summary_row(label: &str, s: &Summary) -> String {
     let pct = |v: Option<f64>| v.map(|x| format!("{:.1} %", 100.0 * x)).unwrap_or_else(|| "–".into());
     let num =
         |v: Option<f64>, scale: f64, d: usize| v.map(|x| format!("{:.*}", d, x * scale)).unwrap_or_else(|| "–".into());
     format!(
-        "| {label} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+        "| {label} | {} | {} ({}) | {} | {} | {} | {} | {} | {} |",
         s.trials,
         s.failures,
         pct(Some(s.failure_rate)),
         num(s.iou_median, 1.0, 3),
         pct(s.iou_at_least_080),
+        num(s.after_iou_median, 1.0, 3),
         num(s.rmse_median, 100.0, 2),
         num(s.final_median, 100.0, 2),
         pct(s.contact_within_3),
@@ -411,7 +434,7 @@ pub fn summary_row(label: &str, s: &Summary) -> String {
 }
 
 /// Header of [`summary_row`]'s table.
-pub const SUMMARY_HEADER: &str = "| set | trials | failures | IoU median | IoU ≥ 0.80 | centroid RMSE median (cm) | final error median (cm) | contact ±3 frames |\n|---|---|---|---|---|---|---|---|";
+pub const SUMMARY_HEADER: &str = "| set | trials | failures | IoU median | IoU ≥ 0.80 | after-push IoU median | centroid RMSE median (cm) | final error median (cm) | contact ±3 frames |\n|---|---|---|---|---|---|---|---|---|";
 
 #[cfg(test)]
 mod tests {
@@ -428,6 +451,7 @@ mod tests {
             sensors: "ideal".into(),
             outcome: "completed".into(),
             iou,
+            after_iou: iou.map(|x| x - 0.1),
             centroid_rmse: iou.map(|_| 0.01),
             final_error: iou.map(|_| 0.02),
             contact_frame: contact.map(|_| 5),
@@ -451,6 +475,7 @@ mod tests {
         assert_eq!(s.trials, 4);
         assert_eq!(s.failures, 1);
         assert_eq!(s.iou_median, Some(0.9));
+        assert!((s.after_iou_median.unwrap() - 0.8).abs() < 1e-12);
         assert!((s.iou_at_least_080.unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.contact_within_3.unwrap() - 1.0 / 3.0).abs() < 1e-12);
         assert!((s.failure_rate - 0.25).abs() < 1e-12);
@@ -461,7 +486,7 @@ mod tests {
         let r = csv_row(&row(None, None, Some(5), true));
         assert_eq!(r.matches(',').count(), CSV_HEADER.matches(',').count() + 1, "{r}");
         assert!(r.contains("\"no contact, frame 3\""), "{r}");
-        assert!(r.contains(",completed,,,,,5,,"), "{r}");
+        assert!(r.contains(",completed,,,,,,5,,"), "{r}");
     }
 
     #[test]

@@ -101,7 +101,7 @@
 //! trace): a box seen from the front and above does not pin its sideways
 //! position, and extrapolating that coordinate's noise would make it drift.
 
-use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 use super::{centroid_height, pixel_to_table, table_to_pixel, TABLE_PLANE};
 use crate::cloud::{DepthImage, Intrinsics, PointCloud, Rigid};
@@ -380,6 +380,37 @@ pub struct CloudTracking {
     /// The frames in which the pose was searched globally
     /// ([`CloudTrackParams::global_tilts`]).
     pub global_searches: Vec<usize>,
+    /// The model as registered (table frame, at the pre-push pose): the
+    /// pre-push cloud thinned to [`CloudTrackParams::model_voxel`] and, with
+    /// [`CloudTrackParams::complete_by_symmetry`], completed.
+    pub model: Vec<[f64; 3]>,
+    /// The centre `s` the rotations turn the model about (m): a model point
+    /// `m` is at `R·(m − s) + s + t` in a frame of rotation `R` and
+    /// translation `t`.
+    pub centre: [f64; 3],
+}
+
+impl CloudTracking {
+    /// The model's points placed at the pose of `frame` (table frame), e.g.
+    /// the last frame's for segmenting the after-push frame
+    /// ([`crate::segment::segment_expecting`]). Empty when `frame` is out
+    /// of range.
+    pub fn model_at(&self, frame: usize) -> Vec<[f32; 3]> {
+        let (Some(pose), Some(t)) = (self.poses.get(frame), self.translations.get(frame)) else {
+            return Vec::new();
+        };
+        let [x, y, z, w] = pose.orientation;
+        let r = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        let s = Vector3::from(self.centre);
+        let t = Vector3::from(*t);
+        self.model
+            .iter()
+            .map(|m| {
+                let p = r * (Vector3::from(*m) - s) + s + t;
+                [p[0] as f32, p[1] as f32, p[2] as f32]
+            })
+            .collect()
+    }
 }
 
 /// A static 3-d tree over points for nearest-neighbour queries.
@@ -1192,6 +1223,8 @@ pub fn track_cloud(
         iterations,
         quality,
         global_searches,
+        model: tree.points.clone(),
+        centre: start,
     })
 }
 

@@ -21,7 +21,7 @@ use afford_sim::capture::{run_trial, CaptureOptions, Trial};
 use afford_sim::scene::{Scene, Sensors};
 use afford_sim::sensor::Frames;
 use afford_sim::trial::{Outcome, TrialRequest};
-use nalgebra::{Quaternion, UnitQuaternion};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A standing box pushed high (`pushes.high`, tool 12 cm above the table)
 /// topples forward in these poses.
@@ -110,16 +110,12 @@ pub struct Topple {
     pub error: f64,
     /// Distance of the tracked final centroid from the truth (m), NaN if lost.
     pub position_error: f64,
+    /// Mean distance of the model placed at the tracked final pose
+    /// (`CloudTracking::model_at`) from the same points moved by the true
+    /// motion (m), NaN if lost.
+    pub model_error: f64,
     /// Time `track_cloud` took (s).
     pub seconds: f64,
-}
-
-/// Tracks one trial under ideal sensors; returns (true rotation angle since
-/// the first frame, angular error of the tracked final orientation, final
-/// position error), degrees and metres, or `None` if the object did not
-/// topple.
-pub fn toppling_error(object: &str, pose: &str, seed: u64, size: (u32, u32)) -> Option<(f64, f64, f64)> {
-    toppling_score(object, pose, seed, size, Sensors::Ideal).map(|s| (s.turned, s.error, s.position_error))
 }
 
 /// Tracks one trial; `None` if the object did not topple (turned ≤ 45°).
@@ -155,6 +151,7 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
                 turned,
                 error: f64::NAN,
                 position_error: f64::NAN,
+                model_error: f64::NAN,
                 seconds,
             });
         }
@@ -164,9 +161,22 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
     let p = r.poses.last().unwrap().position;
     let q = truth_at(g, t1);
     let pos_err = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+    let c0 = Vector3::from(truth_at(g, t0));
+    let placed = r.model_at(r.poses.len() - 1);
+    let model_error = r
+        .model
+        .iter()
+        .zip(&placed)
+        .map(|(m, p)| {
+            let truth = truth_rel * (Vector3::from(*m) - c0) + Vector3::from(q);
+            (truth - Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).norm()
+        })
+        .sum::<f64>()
+        / placed.len() as f64;
     eprintln!(
-        "{tag}: turned {turned:.1}°, tracked final orientation error {err:.2}°, final position error {:.1} mm, tracker {:.2} s, {} global searches",
+        "{tag}: turned {turned:.1}°, tracked final orientation error {err:.2}°, final position error {:.1} mm, placed model {:.1} mm off, tracker {:.2} s, {} global searches",
         pos_err * 1e3,
+        model_error * 1e3,
         seconds,
         r.global_searches.len()
     );
@@ -174,6 +184,7 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
         turned,
         error: err,
         position_error: pos_err,
+        model_error,
         seconds,
     })
 }
@@ -184,10 +195,13 @@ pub fn toppling_score(object: &str, pose: &str, seed: u64, size: (u32, u32), sen
 /// are [`sweep`]'s.
 #[test]
 fn toppled_box_final_orientation_within_10_degrees() {
-    let (turned, err, pos) = toppling_error(TOPPLING[0].0, TOPPLING[0].1, 1, (320, 240)).expect("the box topples");
-    assert!(turned > 60.0, "turned {turned}°");
-    assert!(err < 10.0, "final orientation error {err}°");
-    assert!(pos < 0.015, "final position error {pos} m");
+    let s = toppling_score(TOPPLING[0].0, TOPPLING[0].1, 1, (320, 240), Sensors::Ideal).expect("the box topples");
+    assert!(s.turned > 60.0, "turned {}°", s.turned);
+    assert!(s.error < 10.0, "final orientation error {}°", s.error);
+    assert!(s.position_error < 0.015, "final position error {} m", s.position_error);
+    // The model placed at the final pose, which tells the after-push frame's
+    // object from the arm, lies where the true motion puts it.
+    assert!(s.model_error < 0.015, "placed model {} m from the truth", s.model_error);
 }
 
 /// The video size and sensor model of a sweep: `ORIENT_VIDEO=640x480`
