@@ -325,24 +325,6 @@ pub fn near_points(points: &[[f32; 3]], reference: &[[f32; 3]], radius: f64) -> 
 mod tests {
     use super::*;
 
-    #[test]
-    fn near_points_is_within_the_radius_of_the_reference() {
-        let reference = [[0.0f32, 0.0, 0.0], [0.1, 0.0, 0.0]];
-        let points = [
-            [0.0f32, 0.0, 0.0099],  // 9.9 mm from the first
-            [0.0, 0.0101, 0.0],     // 10.1 mm from it
-            [0.105, 0.004, 0.0],    // 6.4 mm from the second
-            [0.05, 0.0, 0.0],       // between them, 5 cm from both
-            [f32::NAN, 0.0, 0.0],   // not a point
-            [-0.0095, -0.001, 0.0], // across a cell boundary, 9.6 mm
-        ];
-        assert_eq!(
-            near_points(&points, &reference, 0.01),
-            [true, false, true, false, false, true]
-        );
-        assert_eq!(near_points(&points, &[], 0.01), [false; 6]);
-        assert_eq!(near_points(&points, &reference, 0.0), [false; 6]);
-    }
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -432,5 +414,24 @@ mod tests {
         ));
         assert!(mean_shift(&[[f32::NAN, 0.0, 0.0]], &p).is_err());
         assert_eq!(largest_cluster(&[[1.0, 2.0, 3.0]], &p).unwrap(), vec![0]);
+    }
+
+    #[test]
+    fn near_points_is_within_the_radius_of_the_reference() {
+        let reference = [[0.0f32, 0.0, 0.0], [0.1, 0.0, 0.0]];
+        let points = [
+            [0.0f32, 0.0, 0.0099],  // 9.9 mm from the first
+            [0.0, 0.0101, 0.0],     // 10.1 mm from it
+            [0.105, 0.004, 0.0],    // 6.4 mm from the second
+            [0.05, 0.0, 0.0],       // between them, 5 cm from both
+            [f32::NAN, 0.0, 0.0],   // not a point
+            [-0.0095, -0.001, 0.0], // across a cell boundary, 9.6 mm
+        ];
+        assert_eq!(
+            near_points(&points, &reference, 0.01),
+            [true, false, true, false, false, true]
+        );
+        assert_eq!(near_points(&points, &[], 0.01), [false; 6]);
+        assert_eq!(near_points(&points, &reference, 0.0), [false; 6]);
     }
 }

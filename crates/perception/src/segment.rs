@@ -1000,36 +1000,65 @@ mod tests {
     /// one region reaching the border, dropped as the arm — unless the
     /// object is expected there (the tracked model), when the region's
     /// points near it are the object and only the rest is the arm.
-    #[test]
-    fn an_expected_object_the_arm_touches_is_kept_and_the_arm_dropped() {
-        let (k, cam) = top_down_camera();
+    /// The box of the after-push tests: 3 cm high at pixels 90..110 ×
+    /// 50..70 of [`top_down_camera`].
+    fn in_box(u: u32, v: u32) -> bool {
+        (90..110).contains(&u) && (50..70).contains(&v)
+    }
+
+    /// A top-down depth and grey frame of the box of [`in_box`] with an arm
+    /// (and hand) whose depth `arm` gives per pixel (`None`: not the arm;
+    /// NaN: a hole in the depth), and the tracker's model of the box: its
+    /// top's points shifted by `model_offset` (m) along x.
+    fn box_with_arm(
+        k: &Intrinsics,
+        arm: impl Fn(u32, u32) -> Option<f32>,
+        model_offset: f32,
+    ) -> (DepthImage, GrayImage, Vec<[f32; 3]>) {
         let (w, h) = (k.width, k.height);
-        // A box 3 cm high (pixels 90..110 × 50..70), and an arm 2 cm high
-        // from the left edge up to the box's left side, touching it.
-        let object = |u: u32, v: u32| (90..110).contains(&u) && (50..70).contains(&v);
-        let arm = |u: u32, v: u32| u < 90 && (55..65).contains(&v);
         let mut depth = vec![0.6f32; (w * h) as usize];
         let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
-        let mut expected = Vec::new();
+        let mut model = Vec::new();
         for v in 0..h {
             for u in 0..w {
                 let i = (v * w + u) as usize;
-                if arm(u, v) {
-                    depth[i] = 0.58;
-                    grey.put_pixel(u, v, image::Luma([30]));
+                if let Some(d) = arm(u, v) {
+                    depth[i] = d;
+                    if d.is_finite() {
+                        grey.put_pixel(u, v, image::Luma([30]));
+                    }
                 }
-                if object(u, v) {
-                    depth[i] = 0.57;
-                    grey.put_pixel(u, v, image::Luma([200]));
-                    // The tracker's model: the box's top, 2 mm off.
+                if in_box(u, v) {
                     let z = 0.57f32;
-                    let x = (u as f32 - k.cx) / k.fx * z + 0.002;
+                    depth[i] = z;
+                    grey.put_pixel(u, v, image::Luma([200]));
+                    let x = (u as f32 - k.cx) / k.fx * z + model_offset;
                     let y = -(v as f32 - k.cy) / k.fy * z;
-                    expected.push([x, y, 0.6 - z]);
+                    model.push([x, y, 0.6 - z]);
                 }
             }
         }
-        let depth = DepthImage::new(w, h, depth).unwrap();
+        (DepthImage::new(w, h, depth).unwrap(), grey, model)
+    }
+
+    /// Mask pixels of `seg` for which `inside` holds.
+    fn mask_pixels(seg: &Segmentation, inside: impl Fn(u32, u32) -> bool) -> usize {
+        let w = seg.mask.width;
+        seg.mask
+            .data
+            .iter()
+            .enumerate()
+            .filter(|&(i, &m)| m && inside(i as u32 % w, i as u32 / w))
+            .count()
+    }
+
+    #[test]
+    fn an_expected_object_the_arm_touches_is_kept_and_the_arm_dropped() {
+        let (k, cam) = top_down_camera();
+        // An arm 2 cm high from the left edge up to the box's left side,
+        // touching it; the tracker's model 2 mm off.
+        let arm = |u: u32, v: u32| u < 90 && (55..65).contains(&v);
+        let (depth, grey, expected) = box_with_arm(&k, |u, v| arm(u, v).then_some(0.58), 0.002);
         let frame = Frame {
             depth: &depth,
             intrinsics: &k,
@@ -1049,12 +1078,7 @@ mod tests {
         // Expecting the box: the box, all of it, and none of the arm but
         // the pixels within the radius of the box's side.
         let seg = segment_expecting(&frame, &p, &expected).unwrap();
-        let (mut on_object, mut on_arm) = (0usize, 0usize);
-        for (i, &m) in seg.mask.data.iter().enumerate() {
-            let (u, v) = (i as u32 % w, i as u32 / w);
-            on_object += (m && object(u, v)) as usize;
-            on_arm += (m && arm(u, v)) as usize;
-        }
+        let (on_object, on_arm) = (mask_pixels(&seg, in_box), mask_pixels(&seg, arm));
         assert!(on_object >= 390, "{on_object} of 400 box pixels");
         // 6 mm at 0.58 m is 1.6 pixels: at most two columns of the arm.
         assert!(on_arm <= 20, "{on_arm} arm pixels");
@@ -1077,34 +1101,17 @@ mod tests {
     #[test]
     fn a_hand_parted_from_the_arm_is_dropped_expecting_the_object_everywhere() {
         let (k, cam) = top_down_camera();
-        let (w, h) = (k.width, k.height);
-        let object = |u: u32, v: u32| (90..110).contains(&u) && (50..70).contains(&v);
         let hand = |u: u32, v: u32| (70..90).contains(&u) && (52..68).contains(&v);
-        let arm = |u: u32, v: u32| u < 66 && (55..65).contains(&v);
-        let mut depth = vec![0.6f32; (w * h) as usize];
-        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
-        let mut expected = Vec::new();
-        for v in 0..h {
-            for u in 0..w {
-                let i = (v * w + u) as usize;
-                if (66..70).contains(&u) && (55..65).contains(&v) {
-                    depth[i] = f32::NAN; // the Kinect's shadow between arm and hand
-                }
-                if arm(u, v) || hand(u, v) {
-                    depth[i] = 0.55;
-                    grey.put_pixel(u, v, image::Luma([30]));
-                }
-                if object(u, v) {
-                    depth[i] = 0.57;
-                    grey.put_pixel(u, v, image::Luma([200]));
-                    let z = 0.57f32;
-                    let x = (u as f32 - k.cx) / k.fx * z;
-                    let y = -(v as f32 - k.cy) / k.fy * z;
-                    expected.push([x, y, 0.6 - z]);
-                }
+        let arm_and_hand = |u: u32, v: u32| {
+            if (u < 66 && (55..65).contains(&v)) || hand(u, v) {
+                Some(0.55)
+            } else if (66..70).contains(&u) && (55..65).contains(&v) {
+                Some(f32::NAN) // the Kinect's shadow between arm and hand
+            } else {
+                None
             }
-        }
-        let depth = DepthImage::new(w, h, depth).unwrap();
+        };
+        let (depth, grey, expected) = box_with_arm(&k, arm_and_hand, 0.0);
         let frame = Frame {
             depth: &depth,
             intrinsics: &k,
@@ -1117,15 +1124,7 @@ mod tests {
             workspace: None,
             ..SegmentParams::kuka()
         };
-        let on = |s: &Segmentation| {
-            let (mut on_object, mut on_hand) = (0usize, 0usize);
-            for (i, &m) in s.mask.data.iter().enumerate() {
-                let (u, v) = (i as u32 % w, i as u32 / w);
-                on_object += (m && object(u, v)) as usize;
-                on_hand += (m && hand(u, v)) as usize;
-            }
-            (on_object, on_hand)
-        };
+        let on = |s: &Segmentation| (mask_pixels(s, in_box), mask_pixels(s, hand));
         let border_only = SegmentParams {
             expected_scope: ExpectedScope::BorderRegions,
             ..p

@@ -266,6 +266,24 @@ fn check_dim(x: Rows<'_>, dim: usize, what: &str) -> PyResult<()> {
 }
 
 impl SelfSupervisedCore {
+    /// One online step per row of `(x, y)`, in order, after checking them.
+    /// A single pair keeps the interpreter lock (one step is a few
+    /// microseconds, shorter than releasing and retaking it); a batch
+    /// releases it.
+    fn step_rows(&mut self, py: Python<'_>, x: Rows<'_>, y: Rows<'_>) -> PyResult<()> {
+        let (nin, nout) = self.dims();
+        check_pairs(x, y, nin, nout)?;
+        self.classifier = None;
+        let model = &mut self.model;
+        let order: Vec<usize> = (0..x.len()).collect();
+        let mut step = move || guarded("partial_fit", || with_model!(model, l => train(l, x, y, &order)));
+        if x.len() == 1 {
+            step()
+        } else {
+            py.detach(step)
+        }
+    }
+
     fn dims(&self) -> (usize, usize) {
         with_model!(&self.model, l => (l.params().input.dim, l.params().output.dim))
     }
@@ -345,26 +363,14 @@ impl SelfSupervisedCore {
     /// One online step per row of `(x, y)`, in order (Algorithm 5).
     fn partial_fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
         let (mx, my) = (Matrix::extract(x, "X")?, Matrix::extract(y, "Y")?);
-        let (xr, yr) = (mx.rows(), my.rows());
-        let (nin, nout) = self.dims();
-        check_pairs(xr, yr, nin, nout)?;
-        self.classifier = None;
-        let model = &mut self.model;
-        py.detach(|| {
-            guarded("partial_fit", || {
-                let order: Vec<usize> = (0..xr.len()).collect();
-                with_model!(model, l => train(l, xr, yr, &order))
-            })
-        })
+        self.step_rows(py, mx.rows(), my.rows())
     }
 
     /// The fast path of the estimator's `partial_fit`: one online step per
     /// row, as [`partial_fit`](Self::partial_fit), when `x` and `y` are
     /// non-empty 2-D float64 or float32 arrays of the learner's widths;
     /// otherwise `False`, the learner untouched, and the caller validates
-    /// them. A single pair keeps the interpreter lock (one step is a few
-    /// microseconds, shorter than releasing and retaking it); a batch
-    /// releases it.
+    /// them. The lock is handled as in every `partial_fit` (`step_rows`).
     fn partial_fit_fast(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<bool> {
         let (nin, nout) = self.dims();
         let Some(mx) = Matrix::extract_if_fast(x, nin, "X")? else {
@@ -373,20 +379,7 @@ impl SelfSupervisedCore {
         let Some(my) = Matrix::extract_if_fast(y, nout, "Y")? else {
             return Ok(false);
         };
-        let (xr, yr) = (mx.rows(), my.rows());
-        check_pairs(xr, yr, nin, nout)?;
-        self.classifier = None;
-        let model = &mut self.model;
-        if xr.len() == 1 {
-            guarded("partial_fit", || with_model!(model, l => train(l, xr, yr, &[0])))?;
-        } else {
-            py.detach(|| {
-                guarded("partial_fit", || {
-                    let order: Vec<usize> = (0..xr.len()).collect();
-                    with_model!(model, l => train(l, xr, yr, &order))
-                })
-            })?;
-        }
+        self.step_rows(py, mx.rows(), my.rows())?;
         Ok(true)
     }
 

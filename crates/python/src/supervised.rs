@@ -306,8 +306,8 @@ impl SupervisedCore {
     /// `False`, the learner untouched, when `x` is not a one-row float64 or
     /// float32 array of the fitted width (the caller then validates it);
     /// raises `ValueError` for a bad class index or sample. The interpreter
-    /// lock is kept: one step is shorter than releasing and retaking it.
-    fn partial_fit_one(&mut self, x: &Bound<'_, PyAny>, y: usize) -> PyResult<bool> {
+    /// lock is kept, as for every single update (`train`).
+    fn partial_fit_one(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: usize) -> PyResult<bool> {
         let Some(mx) = Matrix::extract_if_fast(x, self.model.dim(), "X")? else {
             return Ok(false);
         };
@@ -321,14 +321,7 @@ impl SupervisedCore {
                 self.classes
             )));
         }
-        let row = xr.row(0);
-        check_sample(row, 0)?;
-        let model = &mut self.model;
-        guarded("fit", || {
-            model
-                .partial_fit(row, y)
-                .map_err(|e| value_error(format!("row 0: {e}")))
-        })?;
+        self.train(py, xr, &[y], 1, None)?;
         Ok(true)
     }
 
@@ -485,6 +478,8 @@ impl SupervisedCore {
     /// `epochs` passes over `(x, labels)`: in the given order without a
     /// seed, shuffled before every pass with one. Every row is checked
     /// before the first update, so a bad row leaves the learner untouched.
+    /// A single update keeps the interpreter lock (it is shorter than
+    /// releasing and retaking it); more release it.
     fn train(
         &mut self,
         py: Python<'_>,
@@ -505,7 +500,7 @@ impl SupervisedCore {
             check_sample(row, i)?;
         }
         let model = &mut self.model;
-        py.detach(|| {
+        let mut run = move || {
             guarded("fit", || {
                 let mut order: Vec<usize> = (0..x.len()).collect();
                 let mut rng = seed.map(ChaCha8Rng::seed_from_u64);
@@ -521,6 +516,11 @@ impl SupervisedCore {
                 }
                 Ok(())
             })
-        })
+        };
+        if x.len() * epochs == 1 {
+            run()
+        } else {
+            py.detach(run)
+        }
     }
 }

@@ -385,8 +385,8 @@ pub struct CloudTracking {
     /// [`CloudTrackParams::complete_by_symmetry`], completed.
     pub model: Vec<[f64; 3]>,
     /// The centre `s` the rotations turn the model about (m): a model point
-    /// `m` is at `R·(m − s) + s + t` in a frame of rotation `R` and
-    /// translation `t`.
+    /// `m` is at `R·(m − s) + p` in a frame of rotation `R` and position
+    /// `p` ([`Pose`]).
     pub centre: [f64; 3],
 }
 
@@ -396,17 +396,17 @@ impl CloudTracking {
     /// ([`crate::segment::segment_expecting`]). Empty when `frame` is out
     /// of range.
     pub fn model_at(&self, frame: usize) -> Vec<[f32; 3]> {
-        let (Some(pose), Some(t)) = (self.poses.get(frame), self.translations.get(frame)) else {
+        let Some(pose) = self.poses.get(frame) else {
             return Vec::new();
         };
         let [x, y, z, w] = pose.orientation;
         let r = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
         let s = Vector3::from(self.centre);
-        let t = Vector3::from(*t);
+        let at = Vector3::from(pose.position);
         self.model
             .iter()
             .map(|m| {
-                let p = r * (Vector3::from(*m) - s) + s + t;
+                let p = r * (Vector3::from(*m) - s) + at;
                 [p[0] as f32, p[1] as f32, p[2] as f32]
             })
             .collect()
@@ -1223,7 +1223,7 @@ pub fn track_cloud(
         iterations,
         quality,
         global_searches,
-        model: tree.points.clone(),
+        model: tree.points,
         centre: start,
     })
 }
