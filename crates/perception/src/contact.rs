@@ -57,7 +57,7 @@ use image::RgbImage;
 use crate::cloud::DepthImage;
 use crate::error::{PerceptionError, Result};
 use crate::tracking::foreground::{foreground_rgb, ForegroundParams, Rect, WindowMask};
-use crate::trajectory::ImageWindow;
+use crate::trajectory::{ImageWindow, Trajectory};
 
 /// What each frame is background-subtracted against.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,6 +100,21 @@ pub struct ContactParams {
     /// changed nothing (colour only: 5 failed, 93.8 % within; crate
     /// README), so it is off.
     pub depth_change: Option<f64>,
+    /// Not in the thesis: when the explosion test finds no contact, the
+    /// contact is the first frame at which the tracked object has moved more
+    /// than this (m) from its first tracked position
+    /// ([`ContactDetection::or_motion_onset`], [`motion_onset`]) — the
+    /// trackers' own estimate of when the push began, from the same sensor
+    /// data. Meant for the coffee box on the KUKA rig, brown on the wooden
+    /// table, whose frame differences stay below the explosion test's floor.
+    /// `None`: no fallback; a video without a significant jump is a
+    /// [`PerceptionError::NoContact`]. Default 1 cm, chosen on the KUKA
+    /// tuning seeds 0–1 (80 trials, realistic sensors): no fallback 5
+    /// failures (all the coffee box) and 93.8 % of contacts within ±3
+    /// frames; 5 mm and 10 mm 0 failures and 100 %; 20 mm 0 failures and
+    /// 93.8 % (crate README). 1 cm rather than 5 mm, the tie's larger
+    /// margin over the Kinect tracker's jitter at rest.
+    pub motion_onset: Option<f64>,
 }
 
 impl Default for ContactParams {
@@ -113,6 +128,7 @@ impl Default for ContactParams {
             min_jump: 0.024,
             warm_up: 2,
             depth_change: None,
+            motion_onset: Some(0.01),
         }
     }
 }
@@ -145,6 +161,11 @@ impl ContactParams {
                 return bad("depth_change", d);
             }
         }
+        if let Some(d) = self.motion_onset {
+            if !(d.is_finite() && d > 0.0) {
+                return bad("motion_onset", d);
+            }
+        }
         if !(self.dilation.is_finite() && (0.0..=0.5).contains(&self.dilation)) {
             return Err(PerceptionError::InvalidInput(format!(
                 "ContactParams::dilation must be in [0, 0.5], got {}",
@@ -175,6 +196,42 @@ impl ContactDetection {
             largest_jump: self.jumps.iter().cloned().fold(0.0, f64::max),
         })
     }
+
+    /// The contact frame, or — when no jump was significant and `distance`
+    /// is given ([`ContactParams::motion_onset`]) — the trajectory's
+    /// [`motion_onset`]; [`PerceptionError::NoContact`] when neither finds
+    /// one (the object never moved that far).
+    pub fn or_motion_onset(&self, trajectory: &Trajectory, distance: Option<f64>) -> Result<usize> {
+        match (self.contact, distance) {
+            (Some(frame), _) => Ok(frame),
+            (None, Some(d)) => motion_onset(trajectory, d).map_or_else(|| self.frame(), Ok),
+            (None, None) => self.frame(),
+        }
+    }
+}
+
+/// The first frame at which the tracked position is more than `distance`
+/// (m) from the first tracked frame's, `None` if it never is.
+///
+/// ```
+/// use afford_perception::contact::motion_onset;
+/// use afford_perception::trajectory::{TrackPoint, Trajectory};
+///
+/// let at = |frame: usize, x: f64| TrackPoint { frame, t: frame as f64 / 30.0, position: [x, 0.0, 0.03], window: None };
+/// let track = Trajectory { points: vec![at(0, 0.600), at(1, 0.602), at(2, 0.609), at(3, 0.620), at(4, 0.640)] };
+/// assert_eq!(motion_onset(&track, 0.01), Some(3));
+/// assert_eq!(motion_onset(&track, 0.05), None);
+/// ```
+pub fn motion_onset(trajectory: &Trajectory, distance: f64) -> Option<usize> {
+    let start = trajectory.points.first()?.position;
+    trajectory
+        .points
+        .iter()
+        .find(|p| {
+            let d2: f64 = p.position.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
+            d2 > distance * distance
+        })
+        .map(|p| p.frame)
 }
 
 /// Largest 8-connected component of `mask` after a square dilation by `r`,
@@ -390,6 +447,51 @@ mod tests {
             rect: Rect::full(w, h),
             data,
         }
+    }
+
+    /// The explosion test's frame wins; without one the motion onset is the
+    /// contact when asked for, and an object that never moved is no contact.
+    #[test]
+    fn motion_onset_is_the_fallback_only() {
+        use crate::trajectory::TrackPoint;
+        let at = |frame: usize, x: f64| TrackPoint {
+            frame,
+            t: frame as f64 / 30.0,
+            position: [x, 0.0, 0.03],
+            window: None,
+        };
+        let moving = Trajectory {
+            points: (0..10)
+                .map(|f| at(f, 0.6 + 0.004 * f.saturating_sub(5) as f64))
+                .collect(),
+        };
+        let still = Trajectory {
+            points: (0..10).map(|f| at(f, 0.6)).collect(),
+        };
+        let found = ContactDetection {
+            contact: Some(4),
+            areas: vec![0; 10],
+            jumps: vec![0.0; 10],
+        };
+        let missed = ContactDetection {
+            contact: None,
+            ..found.clone()
+        };
+        assert_eq!(found.or_motion_onset(&moving, Some(0.01)).unwrap(), 4);
+        assert_eq!(missed.or_motion_onset(&moving, Some(0.01)).unwrap(), 8);
+        assert!(matches!(
+            missed.or_motion_onset(&moving, None),
+            Err(PerceptionError::NoContact { .. })
+        ));
+        assert!(matches!(
+            missed.or_motion_onset(&still, Some(0.01)),
+            Err(PerceptionError::NoContact { .. })
+        ));
+        let bad = ContactParams {
+            motion_onset: Some(0.0),
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("motion_onset"));
     }
 
     #[test]

@@ -14,7 +14,9 @@
 //!   `before/` and `after/` and an RGB-D video. Object features O^c; the
 //!   object cloud is tracked through the depth video, contact found by the
 //!   explosion-of-movement test on the colour video (a depth-change test
-//!   can be added, [`crate::contact::ContactParams::depth_change`]), and
+//!   can be added, [`crate::contact::ContactParams::depth_change`]) or,
+//!   when it finds none, at the tracked object's motion onset
+//!   ([`crate::contact::ContactParams::motion_onset`], either rig), and
 //!   the effect features are
 //!   E^b (3-D motion from contact on) and E^c (O^c after − O^c before). The
 //!   `after/` frame is segmented expecting the object where the tracker left
@@ -261,8 +263,8 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
             )?;
             let trajectory = tracking.trajectory;
             let windows = windows_of(&trajectory, "colour tracker")?;
-            let contact_frame =
-                detect_contact(&colour, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+            let contact_frame = detect_contact(&colour, &windows, Reference::PreviousFrame, &params.contact)?
+                .or_motion_onset(&trajectory, params.contact.motion_onset)?;
             let moving = trajectory.since_frame(contact_frame);
             let mask = &before.mask;
             let oa = shape2d(mask)?;
@@ -323,7 +325,8 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
             let orientations = tracking.poses.iter().map(|p| p.orientation).collect();
             let windows = windows_of(&trajectory, "depth tracker")?;
             let contact_frame =
-                detect_contact_rgbd(&colour, &depths, &windows, Reference::PreviousFrame, &params.contact)?.frame()?;
+                detect_contact_rgbd(&colour, &depths, &windows, Reference::PreviousFrame, &params.contact)?
+                    .or_motion_onset(&trajectory, params.contact.motion_onset)?;
             let moving = trajectory.since_frame(contact_frame);
             let oc_before = object_features_c(&before.object.points)?;
             let oc_after = object_features_c(&after.object.points)?;

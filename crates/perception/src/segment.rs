@@ -185,6 +185,18 @@ pub struct SegmentParams {
     /// Step 3: pixel-grid neighbours closer than this in 3-D (m) are in one
     /// region. Default 2 cm.
     pub link_distance: f32,
+    /// Step 3: the pixel-grid neighbourhood of that linking, as the largest
+    /// offset in either image axis (L∞, ≥ 1): 1 links the 8 neighbours, 2
+    /// also links across a one-pixel gap (a pixel without depth, or one
+    /// whose noisy depth is off by more than the link distance). Katana
+    /// default 1; KUKA 2, chosen on the tuning seeds 2–9 (320 trials,
+    /// realistic sensors; 1, 2, 3 px: IoU ≥ 0.80 in 82.8, 100, 100 % of
+    /// trials, 35, 10, 10 failures): on three of those seeds the Kinect's
+    /// noise parts the arm's region at a pixel or two, and its part that
+    /// does not reach the border joins the object (crate README). On the
+    /// Katana tuning seeds 0–1 the three gave the same failures and IoU
+    /// ≥ 0.80, so the 8-neighbours stay.
+    pub link_neighbourhood: u32,
     /// Step 3: regions with a pixel within this many pixels of the image
     /// border are dropped (the arm enters the view from outside); `None`
     /// keeps them. Default `Some(2)`.
@@ -222,6 +234,15 @@ pub struct SegmentParams {
     /// there (e.g. the bottom of its sides, within `background_seed_height`
     /// of the table). Default 3.
     pub background_seed_gap: u8,
+    /// Step 4 (not in Alg. 6): the pixels without depth inside the convex
+    /// hull of the foreground seeds become foreground seeds. A textureless
+    /// face (the Katana book's plain cover) gives block-matched stereo no
+    /// depth and so no seed, and the cut then decides it by its outline
+    /// alone, which a uniform patch's strong edges make cheap to cut along;
+    /// the objects of the thesis are convex, so the hull of their seeds lies
+    /// on them. Pixels that have depth keep their seed (a table point seen
+    /// through a concave object stays background). Default `false`.
+    pub hull_fill: bool,
     /// Step 4: the graph cut runs in the bounding box of the foreground seeds
     /// grown by this many pixels. Default 40.
     pub roi_margin: u32,
@@ -260,6 +281,7 @@ impl SegmentParams {
                 radius: 2,
             }),
             link_distance: 0.02,
+            link_neighbourhood: 1,
             border_margin: Some(2),
             expected_radius: 0.006,
             expected_scope: ExpectedScope::Everywhere,
@@ -275,6 +297,7 @@ impl SegmentParams {
             min_object_points: 50,
             background_seed_height: 0.003,
             background_seed_gap: 3,
+            hull_fill: false,
             roi_margin: 40,
             graph_cut: GraphCutParams::default(),
             erosion: 1,
@@ -305,6 +328,7 @@ impl SegmentParams {
             // failure and cost IoU (median 0.978 at radius 2, 0.997 off).
             background_depth: None,
             background_seed_height: 0.005,
+            link_neighbourhood: 2,
             workspace: Some(Workspace {
                 min: [0.16, -0.56],
                 max: [1.08, 0.56],
@@ -335,6 +359,15 @@ impl SegmentParams {
         }
         if !(self.link_distance.is_finite() && self.link_distance > 0.0) {
             return bad("link_distance", format!("must be > 0, got {}", self.link_distance));
+        }
+        if !(1..=MAX_LINK_NEIGHBOURHOOD).contains(&self.link_neighbourhood) {
+            return bad(
+                "link_neighbourhood",
+                format!(
+                    "must be 1 to {MAX_LINK_NEIGHBOURHOOD} pixels, got {}",
+                    self.link_neighbourhood
+                ),
+            );
         }
         if !(self.background_seed_height.is_finite() && self.background_seed_height >= 0.0) {
             return bad(
@@ -466,7 +499,14 @@ fn outside_field_of_view(fov: &BinaryMask, margin: u32, width: u32, height: u32)
     Ok(out)
 }
 
-fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32) -> (Vec<u32>, usize) {
+/// The largest [`SegmentParams::link_neighbourhood`]: a wider grid
+/// neighbourhood would link across gaps that are objects' outlines.
+pub const MAX_LINK_NEIGHBOURHOOD: u32 = 8;
+
+/// Regions of the candidates `cand` on the pixel grid: candidates within
+/// `radius` pixels (L∞) whose points are closer than `link` are in one
+/// region. Returns each candidate's region and the number of regions.
+fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32, radius: u32) -> (Vec<u32>, usize) {
     let (wu, hu) = (w as usize, h as usize);
     let mut at = vec![u32::MAX; wu * hu];
     for (c, &i) in cand.iter().enumerate() {
@@ -474,6 +514,7 @@ fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32) -
         at[v as usize * wu + u as usize] = c as u32;
     }
     let link2 = link * link;
+    let r = radius as i64;
     let mut region = vec![u32::MAX; cand.len()];
     let mut n = 0u32;
     let mut stack = Vec::new();
@@ -487,8 +528,8 @@ fn grid_regions(cloud: &PointCloud, cand: &[usize], w: u32, h: u32, link: f32) -
             let i = cand[c];
             let [u, v] = cloud.pixels[i];
             let p = cloud.points[i];
-            for dv in -1i64..=1 {
-                for du in -1i64..=1 {
+            for dv in -r..=r {
+                for du in -r..=r {
                     let (uu, vv) = (u as i64 + du, v as i64 + dv);
                     if (du == 0 && dv == 0) || uu < 0 || vv < 0 || uu >= wu as i64 || vv >= hu as i64 {
                         continue;
@@ -639,7 +680,7 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
         }
     }
     // Step 3a: regions on the pixel grid; drop the ones at the image border and specks.
-    let (region, n_regions) = grid_regions(&cloud, &cand, w, h, params.link_distance);
+    let (region, n_regions) = grid_regions(&cloud, &cand, w, h, params.link_distance, params.link_neighbourhood);
     let mut size = vec![0usize; n_regions];
     let mut at_border = vec![false; n_regions];
     let outside = params
@@ -801,6 +842,9 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
                     }
                 }
             }
+            if params.hull_fill {
+                fill_hull_without_depth(&mut seeds, &fg, &cloud, roi);
+            }
             // The window's border (unless it is the image's) is background.
             for y in 0..rh {
                 for x in 0..rw {
@@ -866,6 +910,36 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
     })
 }
 
+/// [`SegmentParams::hull_fill`]: the unseeded pixels of the window that
+/// have no point in `cloud` and lie inside the convex hull of the
+/// foreground seeds `fg` (the window's size) become foreground seeds.
+fn fill_hull_without_depth(seeds: &mut [Seed], fg: &GrayImage, cloud: &PointCloud, roi: Roi) {
+    use imageproc::point::Point;
+    let (rw, rh) = fg.dimensions();
+    let points: Vec<Point<i32>> = fg
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0[0] > 0)
+        .map(|(x, y, _)| Point::new(x as i32, y as i32))
+        .collect();
+    let hull = imageproc::geometry::convex_hull(points);
+    if hull.len() < 3 {
+        return;
+    }
+    let mut inside = GrayImage::new(rw, rh);
+    imageproc::drawing::draw_polygon_mut(&mut inside, &hull, image::Luma([255]));
+    let mut has_depth = vec![false; (rw * rh) as usize];
+    for &[u, v] in &cloud.pixels {
+        if u >= roi.u0 && u <= roi.u1 && v >= roi.v0 && v <= roi.v1 {
+            has_depth[((v - roi.v0) * rw + (u - roi.u0)) as usize] = true;
+        }
+    }
+    for ((s, &inside), &depth) in seeds.iter_mut().zip(inside.as_raw()).zip(&has_depth) {
+        if *s == Seed::Unknown && inside > 0 && !depth {
+            *s = Seed::Foreground;
+        }
+    }
+}
+
 /// Inclusive pixel window.
 #[derive(Clone, Copy, Debug)]
 struct Roi {
@@ -915,6 +989,99 @@ mod tests {
             [0.0, 0.0, 0.0, 1.0],
         ]);
         (k, cam)
+    }
+
+    /// A box whose top has a plain patch without depth, the table's grey,
+    /// reaching the box's left edge: the cut gives it to the table (its
+    /// strong edges are cheap to cut along, its edge with the table is not)
+    /// unless the hull of the seeds around it makes it foreground.
+    #[test]
+    fn hull_fill_seeds_a_textureless_patch() {
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        let (mut box_px, mut patch_px) = (0, 0);
+        for v in 0..h {
+            for u in 0..w {
+                let (x, y) = ((u as f32 - k.cx) / k.fx * 0.55, (v as f32 - k.cy) / k.fy * 0.55);
+                if x.abs() < 0.05 && y.abs() < 0.04 {
+                    box_px += 1;
+                    if x < -0.017 && y.abs() < 0.034 {
+                        depth[(v * w + u) as usize] = f32::NAN;
+                        patch_px += 1;
+                    } else {
+                        depth[(v * w + u) as usize] = 0.55;
+                        grey.put_pixel(u, v, image::Luma([200]));
+                    }
+                }
+            }
+        }
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let frame = Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view: None,
+            background: None,
+        };
+        let area = |hull_fill| {
+            let p = SegmentParams {
+                hull_fill,
+                ..SegmentParams::katana()
+            };
+            segment(&frame, &p).unwrap().mask.data.iter().filter(|&&m| m).count()
+        };
+        let (without, with) = (area(false), area(true));
+        assert!(
+            without <= box_px - patch_px * 9 / 10,
+            "{without} of {box_px}, patch {patch_px}"
+        );
+        assert!(
+            with >= box_px - patch_px / 10 && with <= box_px + 20,
+            "{with} of {box_px}"
+        );
+    }
+
+    /// A strip of points along a row with one pixel missing (a depth hole)
+    /// and one whose depth is 5 cm off (noise): the 8-neighbourhood splits
+    /// it in three, the 2-pixel neighbourhood links across both gaps, and a
+    /// strip 3 cm away stays apart under either.
+    #[test]
+    fn a_two_pixel_neighbourhood_links_across_a_one_pixel_gap() {
+        let mut cloud = PointCloud::from_points(Vec::new());
+        let (mut strip, mut off, mut far) = (Vec::new(), Vec::new(), Vec::new());
+        let mut push = |u: u32, v: u32, z: f32, into: &mut Vec<usize>| {
+            into.push(cloud.points.len());
+            cloud.points.push([u as f32 * 0.004, v as f32 * 0.004, z]);
+            cloud.pixels.push([u, v]);
+        };
+        for u in 0..30 {
+            match u {
+                10 => {}                          // no depth
+                20 => push(u, 5, 0.55, &mut off), // 5 cm off the strip
+                _ => push(u, 5, 0.60, &mut strip),
+            }
+            push(u, 7, 0.63, &mut far); // 3 cm behind the strip, 2 rows away
+        }
+        let cand: Vec<usize> = (0..cloud.points.len()).collect();
+        let regions = |radius| {
+            let (region, n) = grid_regions(&cloud, &cand, 40, 12, 0.02, radius);
+            let of = |ids: &[usize]| {
+                ids.iter()
+                    .map(|&i| region[i])
+                    .collect::<std::collections::BTreeSet<u32>>()
+            };
+            (of(&strip), of(&off), of(&far), n)
+        };
+        // 8-neighbours: u 0–9, 11–19 and 21–29 apart.
+        let (s, o, f, n) = regions(1);
+        assert_eq!((s.len(), o.len(), f.len(), n), (3, 1, 1, 5));
+        // 2 pixels: the strip is one region; the off point and the far strip stay apart.
+        let (s, o, f, n) = regions(2);
+        assert_eq!((s.len(), o.len(), f.len(), n), (1, 1, 1, 3));
+        assert!(s.is_disjoint(&f) && s.is_disjoint(&o));
     }
 
     /// A background depth frame that saw the arm (at its push-start pose)
@@ -1248,6 +1415,14 @@ mod tests {
             SegmentParams { max_height: 0.0, ..p },
             SegmentParams {
                 link_distance: f32::NAN,
+                ..p
+            },
+            SegmentParams {
+                link_neighbourhood: 0,
+                ..p
+            },
+            SegmentParams {
+                link_neighbourhood: MAX_LINK_NEIGHBOURHOOD + 1,
                 ..p
             },
             SegmentParams {

@@ -5,13 +5,14 @@
 //!
 //! Every trial is simulated once and perceived under each setting of the
 //! grid below; per setting and rig it prints the failures, the median
-//! segmentation IoU, the median final-position error and the share of
-//! contacts within ±3 frames, and writes every row to `<out>/sweep.csv`.
+//! segmentation IoU and the share of trials at IoU ≥ 0.8, the median
+//! final-position error and the share of contacts within ±3 frames, and
+//! writes every row to `<out>/sweep.csv`.
 //!
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
@@ -98,6 +99,59 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
             }
         }
         return out;
+    }
+    if which == "link" {
+        // Both rigs' pixel-grid linking (step 3a): the 8-neighbours, and
+        // across gaps of one and two pixels.
+        return [1, 2, 3]
+            .into_iter()
+            .map(|radius| {
+                let mut p = PerceiveParams::default();
+                p.katana_segmentation.link_neighbourhood = radius;
+                p.kuka_segmentation.link_neighbourhood = radius;
+                (format!("link neighbourhood {radius} px"), p)
+            })
+            .collect();
+    }
+    if which == "sigma" {
+        // The Katana graph cut's n-link σ: from each window's own image (the
+        // default), and fixed at three values (intensity units).
+        let mut out = vec![("graph cut σ from the window".to_string(), PerceiveParams::default())];
+        for sigma in [15.0, 30.0, 60.0] {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.graph_cut.sigma = Some(sigma);
+            out.push((format!("graph cut σ {sigma:.0}"), p));
+        }
+        return out;
+    }
+    if which == "hull" {
+        // Both rigs' graph-cut seeds: the pixels without depth inside the
+        // hull of the foreground seeds left to the cut, and made seeds.
+        return [false, true]
+            .into_iter()
+            .map(|hull_fill| {
+                let mut p = PerceiveParams::default();
+                p.katana_segmentation.hull_fill = hull_fill;
+                p.kuka_segmentation.hull_fill = hull_fill;
+                (format!("hull fill {}", if hull_fill { "on" } else { "off" }), p)
+            })
+            .collect();
+    }
+    if which == "motion-onset" {
+        // Contact when the explosion test finds none: no fallback, and the
+        // tracked object's motion onset at three distances.
+        return [None, Some(0.005), Some(0.01), Some(0.02)]
+            .into_iter()
+            .map(|motion_onset| {
+                let mut p = PerceiveParams::default();
+                p.contact.motion_onset = motion_onset;
+                let name = match motion_onset {
+                    None => "no motion-onset fallback".to_string(),
+                    Some(d) => format!("motion onset > {:.0} mm", d * 1000.0),
+                };
+                (name, p)
+            })
+            .collect();
     }
     if which == "depth-contact" {
         // KUKA's contact test on the RGB-D video: colour only, and with the
@@ -226,12 +280,13 @@ fn main() {
             }
             let s = summarise(&col);
             println!(
-                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  after-push IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
+                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  IoU ≥ 0.8 {:>5.1} %  after-push IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
                 scene.name,
                 name,
                 s.failures,
                 s.trials,
                 s.iou_median.unwrap_or(f64::NAN),
+                100.0 * s.iou_at_least_080.unwrap_or(f64::NAN),
                 s.after_iou_median.unwrap_or(f64::NAN),
                 100.0 * s.final_median.unwrap_or(f64::NAN),
                 100.0 * s.contact_within_3.unwrap_or(f64::NAN),
