@@ -1031,7 +1031,7 @@ mod tests {
                 hull_fill,
                 ..SegmentParams::katana()
             };
-            segment(&frame, &p).unwrap().mask.data.iter().filter(|&&m| m).count()
+            mask_pixels(&segment(&frame, &p).unwrap(), |_, _| true)
         };
         let (without, with) = (area(false), area(true));
         assert!(

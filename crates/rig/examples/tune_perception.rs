@@ -102,11 +102,14 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
     }
     if which == "link" {
         // Both rigs' pixel-grid linking (step 3a): the 8-neighbours, and
-        // across gaps of one and two pixels.
+        // across gaps of one and two pixels; contact by the explosion test
+        // alone, as when the neighbourhood was chosen (before the
+        // motion-onset fallback, crate README).
         return [1, 2, 3]
             .into_iter()
             .map(|radius| {
                 let mut p = PerceiveParams::default();
+                p.contact.motion_onset = None;
                 p.katana_segmentation.link_neighbourhood = radius;
                 p.kuka_segmentation.link_neighbourhood = radius;
                 (format!("link neighbourhood {radius} px"), p)
