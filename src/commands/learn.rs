@@ -92,6 +92,17 @@ pub struct LearnArgs {
     /// the default; docs/kstar.md).
     #[arg(long, default_value = "ignore", value_parser = super::reproduce::parse_edge_votes)]
     pub edge_votes: afford_learner::meta::EdgeVotes,
+    /// How the meta-clustering chooses k*: `vote` (Eq. 4.32, the default) or
+    /// `stability` / `stability:N`, the k whose k-means partitions agree most
+    /// over N random 80 % subsets of the prototypes (default 10; not in the
+    /// thesis; docs/kstar.md). Saved with the model.
+    #[arg(long, default_value = "vote", value_parser = parse_k_selection)]
+    pub k_selection: afford_learner::meta::KSelection,
+    /// How much each output prototype counts in the meta-clustering: `equal`
+    /// (Sec. 4.2.2.1, the default) or `wins`, once per training sample it won
+    /// (not in the thesis; docs/kstar.md). `predict` takes the same option.
+    #[arg(long, default_value = "equal", value_parser = parse_cluster_weights)]
+    pub cluster_weights: ClusterWeights,
     /// Where to save the trained learner (rewritten after every epoch).
     #[arg(long, default_value = "afford-learner.json")]
     pub save: PathBuf,
@@ -256,6 +267,7 @@ pub fn run(a: LearnArgs) -> Result<(), CliError> {
     }
     params.seed = a.seed;
     params.meta.edge_votes = a.edge_votes;
+    params.meta.selection = a.k_selection;
     if !a.fixed_output_metric {
         params = params.with_output_relevance(train.len().max(1) as u64);
     }
@@ -311,6 +323,7 @@ fn train_and_report<R: RelevanceRule>(
 
     let classifier = learner.classifier(ClassifierParams {
         culling: a.culling,
+        cluster_weights: a.cluster_weights,
         ..Default::default()
     })?;
     report(&learner, &classifier, data, train, test, epochs)?;
@@ -402,6 +415,14 @@ fn report<R: RelevanceRule>(
         .map(|(i, k)| format!("{} {k}", index_name(*i)))
         .collect();
     outln!("classes   k* = {} (votes: {})", c.k_star(), votes.join(", "))?;
+    let stability = &c.meta_clustering().stability;
+    if !stability.is_empty() {
+        let s: Vec<String> = stability.iter().map(|(k, s)| format!("{k} {s:.3}")).collect();
+        outln!(
+            "          chosen by stability (k: mean adjusted Rand index): {}",
+            s.join(", ")
+        )?;
+    }
     let k = c.k_star();
     let mut samples = vec![0usize; k];
     for &i in train {
@@ -463,9 +484,60 @@ fn report<R: RelevanceRule>(
     Ok(())
 }
 
+/// `--k-selection`'s parser: `vote`, `stability` or `stability:N`.
+pub fn parse_k_selection(s: &str) -> Result<afford_learner::meta::KSelection, String> {
+    use afford_learner::meta::KSelection;
+    let resamples = match s {
+        "vote" => return Ok(KSelection::Vote),
+        "stability" => 10,
+        other => match other.strip_prefix("stability:").map(str::parse::<usize>) {
+            Some(Ok(n)) if (2..=100).contains(&n) => n,
+            Some(_) => {
+                return Err(format!(
+                    "`{other}`: the resample count N of stability:N is an integer in 2..=100"
+                ))
+            }
+            None => return Err(format!("`{other}`: expected vote, stability or stability:N")),
+        },
+    };
+    Ok(KSelection::Stability { resamples })
+}
+
+/// `--cluster-weights`'s parser.
+pub fn parse_cluster_weights(s: &str) -> Result<ClusterWeights, String> {
+    match s {
+        "equal" => Ok(ClusterWeights::Equal),
+        "wins" => Ok(ClusterWeights::Wins),
+        other => Err(format!("`{other}`: expected equal or wins")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{default_epochs, few_pairs_warning};
+    use super::{default_epochs, few_pairs_warning, parse_cluster_weights, parse_k_selection};
+    use afford_learner::meta::KSelection;
+    use afford_learner::prelude::ClusterWeights;
+
+    #[test]
+    fn k_selection_and_cluster_weights_parse_or_say_what_they_take() {
+        assert_eq!(parse_k_selection("vote"), Ok(KSelection::Vote));
+        assert_eq!(
+            parse_k_selection("stability"),
+            Ok(KSelection::Stability { resamples: 10 })
+        );
+        assert_eq!(
+            parse_k_selection("stability:25"),
+            Ok(KSelection::Stability { resamples: 25 })
+        );
+        for bad in ["stability:1", "stability:101", "stability:x"] {
+            assert!(parse_k_selection(bad).unwrap_err().contains("2..=100"), "{bad}");
+        }
+        assert!(parse_k_selection("votes")
+            .unwrap_err()
+            .contains("vote, stability or stability:N"));
+        assert_eq!(parse_cluster_weights("wins"), Ok(ClusterWeights::Wins));
+        assert!(parse_cluster_weights("win").unwrap_err().contains("equal or wins"));
+    }
 
     #[test]
     fn few_pairs_warn_and_suggest_a_smaller_sheet() {

@@ -25,6 +25,10 @@ pub struct PredictArgs {
     /// Classify with prototype culling (PC).
     #[arg(long)]
     pub culling: bool,
+    /// How much each output prototype counts in the meta-clustering (`equal`
+    /// or `wins`), as `learn --cluster-weights`.
+    #[arg(long, default_value = "equal", value_parser = super::learn::parse_cluster_weights)]
+    pub cluster_weights: afford_learner::prelude::ClusterWeights,
     /// A column copied into the output's first column to say which row
     /// each prediction is for [default: `trial` when the file has one]
     #[arg(long)]
@@ -83,6 +87,7 @@ fn predict_with<R: RelevanceRule>(learner: SelfSupervisedLearner<R>, a: &Predict
     }
     let c = learner.classifier(ClassifierParams {
         culling: a.culling,
+        cluster_weights: a.cluster_weights,
         ..Default::default()
     })?;
     if data.labels.is_some() && data.outputs.is_empty() {
@@ -212,6 +217,7 @@ mod tests {
             model,
             out: Some(dir.path().join("out.csv")),
             culling: false,
+            cluster_weights: afford_learner::prelude::ClusterWeights::Equal,
             id: None,
             seed: 0,
         })

@@ -4,6 +4,7 @@
 //! `cargo test --test it cli::` runs the command-line tests only.
 
 mod campaign;
+mod class_count;
 mod cli;
 mod common;
 mod experiments;

@@ -3,14 +3,17 @@
 //! several seeds, reporting mean k*, the fraction of folds with the true
 //! k, class discovery and class prediction (Sec. 7.2.2).
 //!
-//! `cargo run --release -p afford-learner --example kstar_study -- DATASET EPOCHS SEEDS`
+//! `cargo run --release -p afford-learner --example kstar_study -- DATASET EPOCHS SEEDS [remedies]`
 //!
 //! DATASET: `three` (Sec. 7.2.1.1), `blobs2` or `blobs5` (the same recipe
 //! with 2 or 5 classes, centres below); EPOCHS e.g. 2 or 100; SEEDS the
-//! number of seeds (1..=SEEDS).
+//! number of seeds (1..=SEEDS). With `remedies`, only the default and the
+//! options (d) win-weighted meta-clustering and (e) k* by stability are
+//! run (the learner-fidelity study's remaining remedies).
 
-use afford_learner::classify::OutputFeatures;
+use afford_learner::classify::{ClusterWeights, OutputFeatures};
 use afford_learner::discovery::OutputRelevanceFeedback;
+use afford_learner::meta::KSelection;
 use afford_learner::prelude::*;
 use afford_learner::synthetic::three_class_noise_variances;
 use rand::seq::SliceRandom;
@@ -73,11 +76,13 @@ enum Training {
     SoftStep,
 }
 
-/// One evaluated option: how the output view is trained and the classifier parameters.
+/// One evaluated option: how the output view is trained, the classifier
+/// parameters and how the meta-clustering chooses k*.
 struct Opt {
     name: &'static str,
     training: Training,
     params: ClassifierParams,
+    selection: KSelection,
 }
 
 #[derive(Default, Clone)]
@@ -92,12 +97,18 @@ fn main() -> Result<()> {
     let dataset = args.next().unwrap_or_else(|| "three".into());
     let epochs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(2);
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
+    let remedies = args.next().as_deref() == Some("remedies");
     let p = |cluster_on, output_features| ClassifierParams {
         culling: false,
         cluster_on,
         output_features,
         ..Default::default()
     };
+    let weighted = |cluster_on, output_features| ClassifierParams {
+        cluster_weights: ClusterWeights::Wins,
+        ..p(cluster_on, output_features)
+    };
+    let stability = KSelection::Stability { resamples: 10 };
     use ClusterOn::*;
     use OutputFeatures::*;
     use Training::*;
@@ -106,103 +117,162 @@ fn main() -> Result<()> {
             name: "all prototypes, all features (Sec. 4.2.2.1)",
             training: Plain,
             params: p(All, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "winners (wins > 0), the previous default",
             training: Plain,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(a) winners, Sec. 5.3.2.1 features",
             training: Plain,
             params: p(Winners, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(c) wins >= mean",
             training: Plain,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(a)+(c), the default",
             training: Plain,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b) selection fed back per epoch, winners of last epoch",
             training: Feedback,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b)+(c)",
             training: Feedback,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b)+(a)+(c)",
             training: Feedback,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b, Eq. 5.13 mean) selection fed back, winners",
             training: FeedbackMean,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b, Eq. 5.13 mean)+(c)",
             training: FeedbackMean,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b, Eq. 5.13 mean)+(a)+(c)",
             training: FeedbackMean,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft) λ fed back, winners",
             training: Soft,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft)+(c)",
             training: Soft,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft)+(a)+(c)",
             training: Soft,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean) λ fed back, winners",
             training: SoftMean,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean)+(c)",
             training: SoftMean,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean)+(a)+(c)",
             training: SoftMean,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean, every step) winners",
             training: SoftStep,
             params: p(Winners, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean, every step)+(c)",
             training: SoftStep,
             params: p(AboveMeanWins, Metric),
+            selection: KSelection::Vote,
         },
         Opt {
             name: "(b soft, Eq. 5.13 mean, every step)+(a)+(c)",
             training: SoftStep,
             params: p(AboveMeanWins, Relevant),
+            selection: KSelection::Vote,
+        },
+        Opt {
+            name: "(d) win-weighted meta-clustering, winners, all features",
+            training: Plain,
+            params: weighted(All, Metric),
+            selection: KSelection::Vote,
+        },
+        Opt {
+            name: "(d)+(a) win-weighted, Sec. 5.3.2.1 features",
+            training: Plain,
+            params: weighted(All, Relevant),
+            selection: KSelection::Vote,
+        },
+        Opt {
+            name: "(e) k* by stability (10 resamples), (a)+(c) otherwise",
+            training: Plain,
+            params: p(AboveMeanWins, Relevant),
+            selection: stability,
+        },
+        Opt {
+            name: "(e) stability, all prototypes, all features",
+            training: Plain,
+            params: p(All, Metric),
+            selection: stability,
+        },
+        Opt {
+            name: "(d)+(e) win-weighted, stability, Sec. 5.3.2.1 features",
+            training: Plain,
+            params: weighted(All, Relevant),
+            selection: stability,
         },
     ];
+    let opts: Vec<Opt> = if remedies {
+        opts.into_iter()
+            .filter(|o| {
+                o.name.starts_with("(a)+(c), the default") || o.name.starts_with("(d)") || o.name.starts_with("(e)")
+            })
+            .collect()
+    } else {
+        opts.into_iter().collect()
+    };
     let true_k = match dataset.as_str() {
         "three" => 3,
         "blobs2" => 2,
@@ -224,6 +294,9 @@ fn main() -> Result<()> {
             let (tr, te) = (data.select(&train), data.select(&test));
             for (ki, &kind) in LearnerKind::ALL.iter().enumerate() {
                 for training in [Plain, Feedback, FeedbackMean, Soft, SoftMean, SoftStep] {
+                    if !opts.iter().any(|o| o.training == training) {
+                        continue;
+                    }
                     let feedback = training != Plain;
                     let planned = (epochs * tr.len()) as u64;
                     let mut params = LearnerParams::thesis(kind, 13, 13, planned);
@@ -252,6 +325,11 @@ fn main() -> Result<()> {
                         }
                     }
                     for (oi, o) in opts.iter().enumerate().filter(|(_, o)| o.training == training) {
+                        let meta = afford_learner::meta::MetaClusterParams {
+                            selection: o.selection,
+                            ..l.params().meta.clone()
+                        };
+                        l.set_meta_params(meta)?;
                         let c = if feedback {
                             l.classifier_with_wins(o.params, fb.window_wins())?
                         } else {

@@ -11,7 +11,7 @@ use crate::codebook::{check_sample, Codebook};
 use crate::discovery::{above_mean_winners, output_feature_mask};
 use crate::error::{LearnerError, Result};
 use crate::learner::SelfSupervisedLearner;
-use crate::meta::{meta_cluster, MetaClustering};
+use crate::meta::{meta_cluster, meta_cluster_weighted, MetaClustering};
 use crate::relevance::RelevanceRule;
 use crate::scaling::Scaler;
 
@@ -35,6 +35,23 @@ pub enum ClusterOn {
     /// [`ClusterOn::Winners`], then [`ClusterOn::All`], when fewer than
     /// three prototypes qualify.
     AboveMeanWins,
+}
+
+/// How much each meta-clustered output prototype counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClusterWeights {
+    /// Every prototype counts once, as Sec. 4.2.2.1 describes.
+    #[default]
+    Equal,
+    /// Not in the thesis: each prototype counts as many times as it won a
+    /// training sample (the win counts [`ClusterOn`] reads), so the
+    /// meta-clustering sees the training samples as the codebook quantises
+    /// them ([`crate::meta::meta_cluster_weighted`]); the author's
+    /// implementation weights its k-means by activations. Prototypes that
+    /// never won are left out of the clustering (as under
+    /// [`ClusterOn::Winners`]) and take the nearest meta-cluster.
+    Wins,
 }
 
 /// Which output features the meta-clustering sees.
@@ -169,6 +186,11 @@ pub struct ClassifierParams {
     /// [`CullThreshold::OwnMean`], what they were built with.
     #[serde(default = "threshold_before_the_option")]
     pub cull_threshold: CullThreshold,
+    /// How much each clustered prototype counts ([`ClusterWeights`]);
+    /// classifiers saved before this option load with
+    /// [`ClusterWeights::Equal`], what they were built with.
+    #[serde(default)]
+    pub cluster_weights: ClusterWeights,
 }
 
 fn features_before_the_option() -> OutputFeatures {
@@ -193,6 +215,7 @@ impl Default for ClassifierParams {
             cluster_on: ClusterOn::AboveMeanWins,
             output_features: OutputFeatures::Relevant,
             cull_threshold: CullThreshold::PopulationMargin,
+            cluster_weights: ClusterWeights::Equal,
         }
     }
 }
@@ -285,13 +308,24 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
                 }
             }
         };
+        if params.cluster_weights == ClusterWeights::Wins {
+            members.retain(|&j| wins[j] > 0);
+        }
         if members.len() < 3 {
             members = (0..mv).collect();
         }
         let out = &out;
         let points = weighted_points(out, &members);
         let mut rng = ChaCha8Rng::seed_from_u64(self.meta_seed());
-        let meta = meta_cluster(&points, out.dim(), &self.params().meta, &mut rng)?;
+        let meta = match params.cluster_weights {
+            ClusterWeights::Equal => meta_cluster(&points, out.dim(), &self.params().meta, &mut rng)?,
+            ClusterWeights::Wins => {
+                // A member without a win (the fallback to every prototype)
+                // still counts once.
+                let w: Vec<f64> = members.iter().map(|&j| wins[j].max(1) as f64).collect();
+                meta_cluster_weighted(&points, &w, out.dim(), &self.params().meta, &mut rng)?
+            }
+        };
         let k = meta.k_star;
         let all_points = weighted_points(out, &(0..mv).collect::<Vec<_>>());
         let mut output_cluster: Vec<usize> = (0..mv)
@@ -634,6 +668,7 @@ mod tests {
                         output_features: OutputFeatures::Relevant,
                         culling: false,
                         cull_threshold: CullThreshold::PopulationMargin,
+                        cluster_weights: ClusterWeights::Equal,
                     },
                     &wins,
                 )

@@ -798,6 +798,16 @@ impl<R: RelevanceRule> SelfSupervisedLearner<R> {
         self.output.codebook_mut().set_relevances(lambda)
     }
 
+    /// Replaces the meta-clustering's parameters (Sec. 4.2.2.1), which only
+    /// classification reads: a trained model can be classified again with,
+    /// say, another [`crate::meta::KSelection`]. The parameters are checked
+    /// first ([`MetaClusterParams::check`]) and left unchanged on an error.
+    pub fn set_meta_params(&mut self, meta: MetaClusterParams) -> Result<()> {
+        meta.check()?;
+        self.params.meta = meta;
+        Ok(())
+    }
+
     /// The seed of the meta-clustering run for the current model state:
     /// derived from the learner's seed and its step, so classifying never
     /// changes the learner and the same model always clusters the same way.

@@ -96,7 +96,9 @@ pub use error::{LearnerError, Result};
 
 /// The types most programs need.
 pub mod prelude {
-    pub use crate::classify::{ClassifierParams, ClusterOn, CrossViewClassifier, OutputFeatures, Prediction};
+    pub use crate::classify::{
+        ClassifierParams, ClusterOn, ClusterWeights, CrossViewClassifier, OutputFeatures, Prediction,
+    };
     pub use crate::error::{LearnerError, Result};
     pub use crate::evaluation::{score, Scores};
     pub use crate::learner::{

@@ -152,12 +152,42 @@ pub fn kmeans<R: Rng + ?Sized>(
     Ok(ws.run(points, k, restarts, max_iterations, rng))
 }
 
+/// Checks point weights: one per point, each finite and positive.
+pub(crate) fn check_weights(weights: &[f64], n: usize) -> Result<(), LearnerError> {
+    if weights.len() != n {
+        return Err(LearnerError::DimensionMismatch {
+            what: "point weights".to_string(),
+            expected: n,
+            got: weights.len(),
+        });
+    }
+    if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(LearnerError::invalid(
+            "weights",
+            format!("{} at point {i}", weights[i]),
+            "finite weights > 0",
+        ));
+    }
+    Ok(())
+}
+
 /// Reusable buffers for k-means on `n` points of `dim` values with up to
 /// `max_k` clusters, so that the Lloyd loop allocates nothing.
+///
+/// The points may carry weights ([`Workspace::with_weights`]): k-means then
+/// minimises `Σ_i w_i |x_i − c_{a(i)}|²`, its centroids are weighted means
+/// and its k-means++ draws are proportional to `w_i D²(x_i)` (the first
+/// centre proportional to `w_i`). For an integer weight this is k-means on
+/// the point repeated `w_i` times. Unit weights (the default) give the
+/// unweighted algorithm bit for bit.
 pub(crate) struct Workspace {
     n: usize,
     dim: usize,
     max_k: usize,
+    /// `None`: every weight is 1.
+    weights: Option<Vec<f64>>,
+    /// Weight of each cluster (its point count when unweighted).
+    mass: Vec<f64>,
     centroids: Vec<f64>,
     sums: Vec<f64>,
     counts: Vec<usize>,
@@ -175,6 +205,8 @@ impl Workspace {
             n,
             dim,
             max_k,
+            weights: None,
+            mass: vec![0.0; max_k],
             centroids: vec![0.0; max_k * dim],
             sums: vec![0.0; max_k * dim],
             counts: vec![0; max_k],
@@ -184,6 +216,25 @@ impl Workspace {
             best_labels: vec![0; n],
             best_centroids: vec![0.0; max_k * dim],
         }
+    }
+
+    /// The same buffers for weighted points (checked by the caller, one
+    /// positive finite weight per point). All-unit weights are the
+    /// unweighted workspace.
+    pub(crate) fn with_weights(mut self, weights: &[f64]) -> Self {
+        debug_assert_eq!(weights.len(), self.n);
+        self.weights = if weights.iter().all(|&w| w == 1.0) {
+            None
+        } else {
+            Some(weights.to_vec())
+        };
+        self
+    }
+
+    /// Weight of point `i`.
+    #[inline]
+    fn weight(&self, i: usize) -> f64 {
+        self.weights.as_ref().map_or(1.0, |w| w[i])
     }
 
     /// Best-of-`restarts` k-means on already validated input
@@ -235,7 +286,13 @@ impl Workspace {
             // Update step: centroids are the cluster means.
             self.update_means(points, k);
         }
-        within_ss(points, dim, &self.labels, &self.centroids[..k * dim])
+        weighted_within_ss(
+            points,
+            dim,
+            &self.labels,
+            &self.centroids[..k * dim],
+            self.weights.as_deref(),
+        )
     }
 
     /// k-means++ seeding: the first centre uniformly at random, each further
@@ -245,34 +302,27 @@ impl Workspace {
     /// cluster is re-seeded by the Lloyd loop).
     fn seed_plus_plus<R: Rng + ?Sized>(&mut self, points: &[f64], k: usize, rng: &mut R) {
         let (n, dim) = (self.n, self.dim);
-        let first = rng.random_range(0..n);
+        let first = match &self.weights {
+            None => rng.random_range(0..n),
+            Some(w) => draw(w.iter().copied(), w.iter().sum(), rng).unwrap_or(n - 1),
+        };
         self.centroids[..dim].copy_from_slice(&points[first * dim..(first + 1) * dim]);
         // `own_d2` holds the squared distance to the nearest chosen centre.
         for i in 0..n {
             self.own_d2[i] = sq_dist(&points[i * dim..(i + 1) * dim], &self.centroids[..dim]);
         }
         for c in 1..k {
-            let total: f64 = self.own_d2.iter().sum();
-            let pick = if total > 0.0 && total.is_finite() {
-                let r = rng.random::<f64>() * total;
-                let mut acc = 0.0;
-                let mut pick = None;
-                let mut last_positive = 0;
-                for (i, &d2) in self.own_d2.iter().enumerate() {
-                    if d2 > 0.0 {
-                        acc += d2;
-                        last_positive = i;
-                        if acc > r {
-                            pick = Some(i);
-                            break;
-                        }
-                    }
+            let pick = match &self.weights {
+                None => {
+                    let total: f64 = self.own_d2.iter().sum();
+                    draw(self.own_d2.iter().copied(), total, rng)
                 }
-                // Rounding can leave `acc` just short of `r`.
-                pick.unwrap_or(last_positive)
-            } else {
-                rng.random_range(0..n)
-            };
+                Some(w) => {
+                    let mass = || self.own_d2.iter().zip(w).map(|(d2, w)| d2 * w);
+                    draw(mass(), mass().sum(), rng)
+                }
+            }
+            .unwrap_or_else(|| rng.random_range(0..n));
             let centre = &mut self.centroids[c * dim..(c + 1) * dim];
             centre.copy_from_slice(&points[pick * dim..(pick + 1) * dim]);
             for i in 0..n {
@@ -313,18 +363,21 @@ impl Workspace {
     fn update_means(&mut self, points: &[f64], k: usize) {
         let dim = self.dim;
         self.sums[..k * dim].fill(0.0);
+        self.mass[..k].fill(0.0);
         for i in 0..self.n {
             let l = self.labels[i];
+            let w = self.weight(i);
+            self.mass[l] += w;
             let s = &mut self.sums[l * dim..(l + 1) * dim];
             for (s, x) in s.iter_mut().zip(&points[i * dim..(i + 1) * dim]) {
-                *s += x;
+                *s += w * x;
             }
         }
         for j in 0..k {
             if self.counts[j] == 0 {
                 continue;
             }
-            let m = self.counts[j] as f64;
+            let m = self.mass[j];
             let c = &mut self.centroids[j * dim..(j + 1) * dim];
             for (c, s) in c.iter_mut().zip(&self.sums[j * dim..(j + 1) * dim]) {
                 *c = s / m;
@@ -393,6 +446,48 @@ pub(crate) fn within_ss(points: &[f64], dim: usize, labels: &[usize], centroids:
         .zip(labels)
         .map(|(x, &l)| sq_dist(x, &centroids[l * dim..(l + 1) * dim]))
         .sum()
+}
+
+/// `tr W = sum_i w_i |x_i - c_{l(i)}|^2`; `None` is unit weights.
+pub(crate) fn weighted_within_ss(
+    points: &[f64],
+    dim: usize,
+    labels: &[usize],
+    centroids: &[f64],
+    weights: Option<&[f64]>,
+) -> f64 {
+    match weights {
+        None => within_ss(points, dim, labels, centroids),
+        Some(w) => points
+            .chunks_exact(dim)
+            .zip(labels)
+            .zip(w)
+            .map(|((x, &l), w)| w * sq_dist(x, &centroids[l * dim..(l + 1) * dim]))
+            .sum(),
+    }
+}
+
+/// Draws an index with probability proportional to its mass (the masses
+/// summing to `total`), or `None` when the total is not positive and finite.
+/// Zero masses are never drawn.
+fn draw<R: Rng + ?Sized>(masses: impl Iterator<Item = f64>, total: f64, rng: &mut R) -> Option<usize> {
+    if !(total > 0.0 && total.is_finite()) {
+        return None;
+    }
+    let r = rng.random::<f64>() * total;
+    let mut acc = 0.0;
+    let mut last_positive = 0;
+    for (i, m) in masses.enumerate() {
+        if m > 0.0 {
+            acc += m;
+            last_positive = i;
+            if acc > r {
+                return Some(i);
+            }
+        }
+    }
+    // Rounding can leave `acc` just short of `r`.
+    Some(last_positive)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@
 
 mod kmeans;
 mod nonfinite;
+mod stability;
 mod validity;
 
 pub use kmeans::{kmeans, Clustering};
@@ -38,9 +39,11 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::LearnerError;
-use kmeans::{check_points, Workspace};
+pub use stability::adjusted_rand_index;
+
+use kmeans::{check_points, check_weights, Workspace};
 use validity::{
-    calinski_harabasz_from, cluster_means, davies_bouldin_from, dunn_from, silhouette_index_from,
+    calinski_harabasz_from, cluster_mass, cluster_means, davies_bouldin_from, dunn_from, silhouette_index_from,
     silhouette_samples_from, Distances,
 };
 
@@ -65,6 +68,32 @@ pub struct MetaClusterParams {
     /// Eq. 4.32 as printed. Models saved before the option load with `Count`.
     #[serde(default = "edge_votes_before_the_option")]
     pub edge_votes: EdgeVotes,
+    /// How `k*` is chosen from the candidates: the vote of Eq. 4.32
+    /// ([`KSelection::Vote`], the default and what models saved before the
+    /// option load with) or the most stable `k` over resamples
+    /// ([`KSelection::Stability`], not in the thesis; `docs/kstar.md`).
+    #[serde(default)]
+    pub selection: KSelection,
+}
+
+/// How the meta-clustering chooses `k*`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KSelection {
+    /// Eq. 4.32: the `k` most of the five validity indices vote for.
+    #[default]
+    Vote,
+    /// Not in the thesis: the `k` whose k-means partitions agree most across
+    /// `resamples` random subsets of 80 % of the points (each partition
+    /// extended to every point by its nearest centroid; agreement is the
+    /// mean adjusted Rand index over all pairs of the resamples' partitions,
+    /// weighted by the points' weights; Ben-Hur, Elisseeff & Guyon 2002).
+    /// The smallest `k` wins a tie. The indices are still computed and
+    /// their votes reported.
+    Stability {
+        /// Number of random subsets per `k` (2..=100).
+        resamples: usize,
+    },
 }
 
 /// What to do with a validity index's vote for the largest `k` of the range.
@@ -88,6 +117,7 @@ impl Default for MetaClusterParams {
             restarts: 5,
             max_iterations: 100,
             edge_votes: EdgeVotes::Ignore,
+            selection: KSelection::Vote,
         }
     }
 }
@@ -114,6 +144,15 @@ impl MetaClusterParams {
                 self.max_iterations,
                 "an integer in 1..=100000",
             ));
+        }
+        if let KSelection::Stability { resamples } = self.selection {
+            if !(2..=100).contains(&resamples) {
+                return Err(LearnerError::invalid(
+                    "selection.resamples",
+                    resamples,
+                    "an integer in 2..=100",
+                ));
+            }
         }
         Ok(())
     }
@@ -172,6 +211,11 @@ pub struct MetaClustering {
     /// casts no vote and is absent, and so is one that voted for `K` under
     /// [`EdgeVotes::Ignore`].
     pub votes: Vec<(ValidityIndex, usize)>,
+    /// Under [`KSelection::Stability`], each candidate `k`'s mean adjusted
+    /// Rand index across the resamples, in increasing `k`; empty under
+    /// [`KSelection::Vote`].
+    #[serde(default)]
+    pub stability: Vec<(usize, f64)>,
 }
 
 /// Meta-clustering, Sec. 4.2.2.1.
@@ -193,30 +237,74 @@ pub struct MetaClustering {
 ///    partition). If no index voted (impossible on valid input: DB is never
 ///    NaN for `k >= 2`), `k* = 2`.
 ///
+/// Under [`KSelection::Stability`], step 4's votes are reported but `k*`
+/// is the most stable `k` instead (drawing from `rng` after step 2).
+///
 /// Errors (no panic on any input): invalid `params` ([`MetaClusterParams::check`]),
 /// `dim == 0`, a length that is not a multiple of `dim`, a NaN or infinite
 /// coordinate, or fewer than 3 points. The same generator state gives a
 /// bit-identical result.
 ///
 /// Cost: `O(n²)` memory for the shared distance matrix and
-/// `O(K² · restarts · iterations · n · dim)` time for the k-means runs.
+/// `O(K² · restarts · iterations · n · dim)` time for the k-means runs
+/// (`resamples` times more under [`KSelection::Stability`]).
+///
+/// ```
+/// use afford_learner::meta::{meta_cluster, MetaClusterParams};
+/// use rand::SeedableRng;
+/// use rand_chacha::ChaCha8Rng;
+///
+/// // two tight groups on a line
+/// let points = [0.0, 0.1, 0.2, 5.0, 5.1, 5.2];
+/// let m = meta_cluster(&points, 1, &MetaClusterParams::default(), &mut ChaCha8Rng::seed_from_u64(0))?;
+/// assert_eq!(m.k_star, 2);
+/// # Ok::<(), afford_learner::LearnerError>(())
+/// ```
 pub fn meta_cluster<R: Rng + ?Sized>(
     points: &[f64],
     dim: usize,
     params: &MetaClusterParams,
     rng: &mut R,
 ) -> Result<MetaClustering, LearnerError> {
+    let n = check_points(points, dim)?;
+    meta_cluster_weighted(points, &vec![1.0; n], dim, params, rng)
+}
+
+/// [`meta_cluster`] on weighted points (not in the thesis): point `i`
+/// counts as `weights[i]` points at its location in the k-means (weighted
+/// means, `w D²` seeding) and in every index (see the `validity` module's
+/// weights; the silhouette's `a(i)` leaves the point's own weight out).
+/// With the win counts of codebook prototypes as weights this clusters the
+/// training samples as the codebook quantises them, as the author's
+/// implementation weights its k-means by activations (`docs/kstar.md`).
+/// Unit weights give [`meta_cluster`]'s result bit for bit.
+///
+/// Errors: those of [`meta_cluster`], and a weight that is not finite and
+/// positive or a weight count other than the number of points.
+pub fn meta_cluster_weighted<R: Rng + ?Sized>(
+    points: &[f64],
+    weights: &[f64],
+    dim: usize,
+    params: &MetaClusterParams,
+    rng: &mut R,
+) -> Result<MetaClustering, LearnerError> {
     params.check()?;
     let n = check_points(points, dim)?;
+    check_weights(weights, n)?;
     if n < 3 {
         return Err(LearnerError::InsufficientData(format!(
             "meta-clustering needs at least 3 points, got {n}"
         )));
     }
     let max_k = params.max_k.min(n - 1);
+    let w_opt = if weights.iter().all(|&w| w == 1.0) {
+        None
+    } else {
+        Some(weights)
+    };
 
     // Eq. 4.24: partitions for k = 1 ..= K + 1 (1 and K + 1 only for KL).
-    let mut ws = Workspace::new(n, dim, max_k + 1);
+    let mut ws = Workspace::new(n, dim, max_k + 1).with_weights(weights);
     let clusterings: Vec<Clustering> = (1..=max_k + 1)
         .map(|k| ws.run(points, k, params.restarts, params.max_iterations, rng))
         .collect();
@@ -231,15 +319,16 @@ pub fn meta_cluster<R: Rng + ?Sized>(
             for &l in a {
                 counts[l] += 1;
             }
-            let centroids = cluster_means(points, dim, a, &counts);
-            let samples = silhouette_samples_from(&dist, a, &counts);
+            let mass = cluster_mass(a, k, w_opt);
+            let centroids = cluster_means(points, dim, a, &mass, w_opt);
+            let samples = silhouette_samples_from(&dist, a, &counts, &mass, w_opt);
             Candidate {
                 k,
-                davies_bouldin: davies_bouldin_from(points, dim, a, &counts, &centroids),
+                davies_bouldin: davies_bouldin_from(points, dim, a, &mass, &centroids, w_opt),
                 dunn: dunn_from(&dist, a, k),
-                calinski_harabasz: calinski_harabasz_from(points, dim, a, &counts, &centroids),
+                calinski_harabasz: calinski_harabasz_from(points, dim, a, &mass, &centroids, w_opt),
                 krzanowski_lai: krzanowski_lai(w(k - 1), w(k), w(k + 1), k, dim),
-                silhouette: silhouette_index_from(&samples, a, &counts),
+                silhouette: silhouette_index_from(&samples, a, &mass, w_opt),
             }
         })
         .collect();
@@ -248,13 +337,20 @@ pub fn meta_cluster<R: Rng + ?Sized>(
     if params.edge_votes == EdgeVotes::Ignore && max_k > 2 {
         votes.retain(|&(_, k)| k < max_k);
     }
-    let k_star = winner(&votes, max_k);
+    let (k_star, stability) = match params.selection {
+        KSelection::Vote => (winner(&votes, max_k), Vec::new()),
+        KSelection::Stability { resamples } => {
+            let s = stability::stabilities(points, weights, dim, max_k, resamples, params, rng);
+            (stability::most_stable(&s), s)
+        }
+    };
     let clustering = clusterings.into_iter().nth(k_star - 1).expect("k* is within 2..=K");
     Ok(MetaClustering {
         k_star,
         clustering,
         candidates,
         votes,
+        stability,
     })
 }
 

@@ -104,22 +104,59 @@ fn check_partition(points: &[f64], dim: usize, assignments: &[usize], k: usize) 
     Ok(counts)
 }
 
-/// Cluster means (`k * dim` values) of a checked partition.
-pub(crate) fn cluster_means(points: &[f64], dim: usize, assignments: &[usize], counts: &[usize]) -> Vec<f64> {
-    let k = counts.len();
+/// Point weights of the meta-clustering: `None` is a weight of 1 for every
+/// point. With weights, every index below is the index of the point set in
+/// which point `i` stands for `w_i` points at one location (for integer
+/// weights: the point repeated `w_i` times), except the silhouette's `a(i)`,
+/// which averages over the *other* points only (see
+/// [`silhouette_samples_from`]). Unit weights give the unweighted values
+/// bit for bit.
+pub(crate) type Weights<'a> = Option<&'a [f64]>;
+
+#[inline]
+fn weight(weights: Weights, i: usize) -> f64 {
+    weights.map_or(1.0, |w| w[i])
+}
+
+/// The weight of every cluster, `Σ_{a(i) = l} w_i` (the cluster sizes as
+/// `f64` when unweighted).
+pub(crate) fn cluster_mass(assignments: &[usize], k: usize, weights: Weights) -> Vec<f64> {
+    let mut mass = vec![0.0; k];
+    for (i, &l) in assignments.iter().enumerate() {
+        mass[l] += weight(weights, i);
+    }
+    mass
+}
+
+/// Cluster means (`k * dim` values) of a checked partition, weighted.
+pub(crate) fn cluster_means(
+    points: &[f64],
+    dim: usize,
+    assignments: &[usize],
+    mass: &[f64],
+    weights: Weights,
+) -> Vec<f64> {
+    let k = mass.len();
     let mut c = vec![0.0; k * dim];
-    for (x, &l) in points.chunks_exact(dim).zip(assignments) {
+    for (i, (x, &l)) in points.chunks_exact(dim).zip(assignments).enumerate() {
+        let w = weight(weights, i);
         for (s, v) in c[l * dim..(l + 1) * dim].iter_mut().zip(x) {
-            *s += v;
+            *s += w * v;
         }
     }
-    for (row, &m) in c.chunks_exact_mut(dim).zip(counts) {
-        let m = m as f64;
+    for (row, &m) in c.chunks_exact_mut(dim).zip(mass) {
         for v in row {
             *v /= m;
         }
     }
     c
+}
+
+/// [`cluster_mass`] and [`cluster_means`] of a checked, unweighted partition.
+fn unweighted_means(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> (Vec<f64>, Vec<f64>) {
+    let mass = cluster_mass(assignments, k, None);
+    let centroids = cluster_means(points, dim, assignments, &mass, None);
+    (mass, centroids)
 }
 
 /// The symmetric `n x n` matrix of pairwise Euclidean distances, computed
@@ -159,29 +196,31 @@ impl Distances {
 /// centroids; `DB = (1/k) Σ_i max_{j≠i} (S_i + S_j) / M_ij`. Smaller is
 /// better. NaN for `k < 2`; `+INFINITY` if two centroids coincide.
 pub fn davies_bouldin(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> Result<f64, LearnerError> {
-    let counts = check_partition(points, dim, assignments, k)?;
-    let centroids = cluster_means(points, dim, assignments, &counts);
-    Ok(davies_bouldin_from(points, dim, assignments, &counts, &centroids))
+    check_partition(points, dim, assignments, k)?;
+    let (mass, centroids) = unweighted_means(points, dim, assignments, k);
+    Ok(davies_bouldin_from(points, dim, assignments, &mass, &centroids, None))
 }
 
-/// Eq. 4.25 on a checked partition with its centroids.
+/// Eq. 4.25 on a checked partition with its cluster weights and centroids
+/// (`S_i` the weighted mean distance to the centroid).
 pub(crate) fn davies_bouldin_from(
     points: &[f64],
     dim: usize,
     assignments: &[usize],
-    counts: &[usize],
+    mass: &[f64],
     centroids: &[f64],
+    weights: Weights,
 ) -> f64 {
-    let k = counts.len();
+    let k = mass.len();
     if k < 2 {
         return f64::NAN;
     }
     let mut s = vec![0.0; k];
-    for (x, &l) in points.chunks_exact(dim).zip(assignments) {
-        s[l] += sq_dist(x, &centroids[l * dim..(l + 1) * dim]).sqrt();
+    for (i, (x, &l)) in points.chunks_exact(dim).zip(assignments).enumerate() {
+        s[l] += weight(weights, i) * sq_dist(x, &centroids[l * dim..(l + 1) * dim]).sqrt();
     }
-    for (s, &m) in s.iter_mut().zip(counts) {
-        *s /= m as f64;
+    for (s, &m) in s.iter_mut().zip(mass) {
+        *s /= m;
     }
     let mut total = 0.0;
     for i in 0..k {
@@ -210,7 +249,8 @@ pub fn dunn(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> Resu
     Ok(dunn_from(&Distances::new(points, dim), assignments, k))
 }
 
-/// Eq. 4.26 from the distance matrix of a checked partition.
+/// Eq. 4.26 from the distance matrix of a checked partition. Weights do not
+/// change it (repeating a point adds no pair distance beyond those there).
 pub(crate) fn dunn_from(dist: &Distances, assignments: &[usize], k: usize) -> f64 {
     if k < 2 {
         return f64::NAN;
@@ -244,47 +284,53 @@ pub(crate) fn dunn_from(dist: &Distances, assignments: &[usize], k: usize) -> f6
 /// (scikit-learn's definition). Larger is better. NaN for `k < 2`, `k >= n`
 /// or `tr W = tr B = 0`; `+INFINITY` when `tr W = 0 < tr B`.
 pub fn calinski_harabasz(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> Result<f64, LearnerError> {
-    let counts = check_partition(points, dim, assignments, k)?;
-    let centroids = cluster_means(points, dim, assignments, &counts);
-    Ok(calinski_harabasz_from(points, dim, assignments, &counts, &centroids))
+    check_partition(points, dim, assignments, k)?;
+    let (mass, centroids) = unweighted_means(points, dim, assignments, k);
+    Ok(calinski_harabasz_from(
+        points,
+        dim,
+        assignments,
+        &mass,
+        &centroids,
+        None,
+    ))
 }
 
-/// Eq. 4.27 on a checked partition with its centroids.
+/// Eq. 4.27 on a checked partition with its cluster weights and centroids;
+/// weighted, `n` is the total weight and the scatters are weighted.
 pub(crate) fn calinski_harabasz_from(
     points: &[f64],
     dim: usize,
     assignments: &[usize],
-    counts: &[usize],
+    mass: &[f64],
     centroids: &[f64],
+    weights: Weights,
 ) -> f64 {
-    let k = counts.len();
-    let n = assignments.len();
-    if k < 2 || k >= n {
+    let k = mass.len();
+    let n: f64 = mass.iter().sum();
+    if k < 2 || k >= assignments.len() || k as f64 >= n {
         return f64::NAN;
     }
     let mut mean = vec![0.0; dim];
-    for x in points.chunks_exact(dim) {
+    for (i, x) in points.chunks_exact(dim).enumerate() {
+        let w = weight(weights, i);
         for (m, v) in mean.iter_mut().zip(x) {
-            *m += v;
+            *m += w * v;
         }
     }
     for m in &mut mean {
-        *m /= n as f64;
+        *m /= n;
     }
     let tr_b: f64 = centroids
         .chunks_exact(dim)
-        .zip(counts)
-        .map(|(c, &m)| m as f64 * sq_dist(c, &mean))
+        .zip(mass)
+        .map(|(c, &m)| m * sq_dist(c, &mean))
         .sum();
-    let tr_w: f64 = points
-        .chunks_exact(dim)
-        .zip(assignments)
-        .map(|(x, &l)| sq_dist(x, &centroids[l * dim..(l + 1) * dim]))
-        .sum();
+    let tr_w = super::kmeans::weighted_within_ss(points, dim, assignments, centroids, weights);
     if tr_w == 0.0 {
         return if tr_b > 0.0 { f64::INFINITY } else { f64::NAN };
     }
-    tr_b * (n - k) as f64 / (tr_w * (k - 1) as f64)
+    tr_b * (n - k as f64) / (tr_w * (k - 1) as f64)
 }
 
 /// Krzanowski–Lai index, Eqs. 4.28–4.29:
@@ -319,8 +365,8 @@ pub fn krzanowski_lai(w_prev: f64, w_k: f64, w_next: f64, k: usize, p: usize) ->
 /// Within-cluster dispersion `tr W_k = Σ_i |x_i − c_{a(i)}|²` of a partition
 /// (the `tr W` of Eqs. 4.27 and 4.29), the centroids being the cluster means.
 pub fn within_dispersion(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> Result<f64, LearnerError> {
-    let counts = check_partition(points, dim, assignments, k)?;
-    let centroids = cluster_means(points, dim, assignments, &counts);
+    check_partition(points, dim, assignments, k)?;
+    let (_, centroids) = unweighted_means(points, dim, assignments, k);
     Ok(super::kmeans::within_ss(points, dim, assignments, &centroids))
 }
 
@@ -337,15 +383,28 @@ pub fn silhouette_samples(
     k: usize,
 ) -> Result<Vec<f64>, LearnerError> {
     let counts = check_partition(points, dim, assignments, k)?;
+    let mass = cluster_mass(assignments, k, None);
     Ok(silhouette_samples_from(
         &Distances::new(points, dim),
         assignments,
         &counts,
+        &mass,
+        None,
     ))
 }
 
-/// Eq. 4.30 from the distance matrix of a checked partition.
-pub(crate) fn silhouette_samples_from(dist: &Distances, assignments: &[usize], counts: &[usize]) -> Vec<f64> {
+/// Eq. 4.30 from the distance matrix of a checked partition with its sizes
+/// and weights. Weighted, `a(i)` is the weighted mean distance to the other
+/// points of `i`'s cluster (its own weight left out, so a heavy point alone
+/// in a cluster still has `s(i) = 0`) and `b(i)` the smallest weighted mean
+/// distance to another cluster.
+pub(crate) fn silhouette_samples_from(
+    dist: &Distances,
+    assignments: &[usize],
+    counts: &[usize],
+    mass: &[f64],
+    weights: Weights,
+) -> Vec<f64> {
     let k = counts.len();
     let n = dist.n;
     if k < 2 {
@@ -360,16 +419,16 @@ pub(crate) fn silhouette_samples_from(dist: &Distances, assignments: &[usize], c
             continue;
         }
         sums.fill(0.0);
-        for (&d, &l) in dist.row(i).iter().zip(assignments) {
-            sums[l] += d;
+        for (j, (&d, &l)) in dist.row(i).iter().zip(assignments).enumerate() {
+            sums[l] += weight(weights, j) * d;
         }
-        let a = sums[own] / (counts[own] - 1) as f64;
+        let a = sums[own] / (mass[own] - weight(weights, i));
         let b = sums
             .iter()
-            .zip(counts)
+            .zip(mass)
             .enumerate()
             .filter(|&(j, _)| j != own)
-            .map(|(_, (&s, &m))| s / m as f64)
+            .map(|(_, (&s, &m))| s / m)
             .fold(f64::INFINITY, f64::min);
         let m = a.max(b);
         out.push(if m > 0.0 { (b - a) / m } else { 0.0 });
@@ -391,21 +450,23 @@ pub fn silhouette_score(points: &[f64], dim: usize, assignments: &[usize], k: us
 /// NaN for `k < 2`.
 pub fn silhouette_index(points: &[f64], dim: usize, assignments: &[usize], k: usize) -> Result<f64, LearnerError> {
     let counts = check_partition(points, dim, assignments, k)?;
-    let s = silhouette_samples_from(&Distances::new(points, dim), assignments, &counts);
-    Ok(silhouette_index_from(&s, assignments, &counts))
+    let mass = cluster_mass(assignments, k, None);
+    let s = silhouette_samples_from(&Distances::new(points, dim), assignments, &counts, &mass, None);
+    Ok(silhouette_index_from(&s, assignments, &mass, None))
 }
 
-/// Eq. 4.31 from the silhouette widths of a checked partition.
-pub(crate) fn silhouette_index_from(samples: &[f64], assignments: &[usize], counts: &[usize]) -> f64 {
-    let k = counts.len();
+/// Eq. 4.31 from the silhouette widths of a checked partition (each
+/// cluster's weighted mean width).
+pub(crate) fn silhouette_index_from(samples: &[f64], assignments: &[usize], mass: &[f64], weights: Weights) -> f64 {
+    let k = mass.len();
     if k < 2 {
         return f64::NAN;
     }
     let mut sums = vec![0.0; k];
-    for (&s, &l) in samples.iter().zip(assignments) {
-        sums[l] += s;
+    for (i, (&s, &l)) in samples.iter().zip(assignments).enumerate() {
+        sums[l] += weight(weights, i) * s;
     }
-    sums.iter().zip(counts).map(|(&s, &m)| s / m as f64).sum::<f64>() / k as f64
+    sums.iter().zip(mass).map(|(&s, &m)| s / m).sum::<f64>() / k as f64
 }
 
 #[cfg(test)]
@@ -599,5 +660,59 @@ mod tests {
         for dim in [2, 5, 12] {
             assert!(fx.cases.iter().any(|c| c.dim == dim));
         }
+    }
+
+    /// Integer weights are the points repeated: Davies–Bouldin,
+    /// Calinski–Harabasz, Dunn and `tr W` of a weighted partition equal those
+    /// of the repeated points; the silhouette's `a(i)` leaves the point's own
+    /// weight out, so it equals the repeated points' silhouette only where
+    /// every weight is 1 (checked on the unit-weight half of the data).
+    #[test]
+    fn integer_weights_are_repeated_points() {
+        let points = [0.0, 0.5, 1.0, 4.0, 4.5, 9.0, 9.2, 10.0];
+        let assignments = [0, 0, 0, 1, 1, 2, 2, 2];
+        let w = [3.0, 1.0, 2.0, 1.0, 4.0, 1.0, 1.0, 2.0];
+        let k = 3;
+        let (mut rp, mut ra) = (Vec::new(), Vec::new());
+        for i in 0..points.len() {
+            for _ in 0..w[i] as usize {
+                rp.push(points[i]);
+                ra.push(assignments[i]);
+            }
+        }
+        let mass = cluster_mass(&assignments, k, Some(&w));
+        assert_eq!(mass, vec![6.0, 5.0, 4.0]);
+        let c = cluster_means(&points, 1, &assignments, &mass, Some(&w));
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-12 * b.abs().max(1.0);
+        let db = davies_bouldin_from(&points, 1, &assignments, &mass, &c, Some(&w));
+        assert!(near(db, davies_bouldin(&rp, 1, &ra, k).unwrap()), "{db}");
+        let ch = calinski_harabasz_from(&points, 1, &assignments, &mass, &c, Some(&w));
+        assert!(near(ch, calinski_harabasz(&rp, 1, &ra, k).unwrap()), "{ch}");
+        let du = dunn_from(&Distances::new(&points, 1), &assignments, k);
+        assert!(near(du, dunn(&rp, 1, &ra, k).unwrap()), "{du}");
+        let tw = super::super::kmeans::weighted_within_ss(&points, 1, &assignments, &c, Some(&w));
+        assert!(near(tw, within_dispersion(&rp, 1, &ra, k).unwrap()), "{tw}");
+        // a heavy point alone in its cluster still has s = 0
+        let counts = [1, 2];
+        let m2 = [5.0, 2.0];
+        let s = silhouette_samples_from(
+            &Distances::new(&[0.0, 3.0, 3.5], 1),
+            &[0, 1, 1],
+            &counts,
+            &m2,
+            Some(&[5.0, 1.0, 1.0]),
+        );
+        assert_eq!(s[0], 0.0);
+        // unit weights in a weighted call: the unweighted widths
+        let ones = [1.0; 3];
+        let s1 = silhouette_samples_from(
+            &Distances::new(&[0.0, 3.0, 3.5], 1),
+            &[0, 1, 1],
+            &counts,
+            &[1.0, 2.0],
+            Some(&ones),
+        );
+        let s0 = silhouette_samples(&[0.0, 3.0, 3.5], 1, &[0, 1, 1], 2).unwrap();
+        assert_eq!(s1, s0);
     }
 }
