@@ -4,7 +4,7 @@
 
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::physics::{Rig, Role};
+use crate::physics::Rig;
 use crate::render::{RenderBuffers, RenderScene};
 use crate::scene::{Lighting, Scene, SensorModel, Sensors};
 use crate::sensor::{sensor_frames, DepthInputs, Frames};
@@ -184,8 +184,13 @@ fn background_with(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
 /// only where the arm and the object project ([`RenderScene::render_over`]).
 pub(crate) struct StaticLayers {
     lighting: Lighting,
-    layers: std::collections::HashMap<(String, u32, u32, bool), RenderBuffers>,
+    layers: std::collections::HashMap<LayerKey, RenderBuffers>,
+    /// The IR albedo of each layer, made when a realistic Kinect first needs it.
+    albedo: std::collections::HashMap<LayerKey, Vec<f32>>,
 }
+
+/// A static layer's camera name, size and whether it has colour.
+type LayerKey = (String, u32, u32, bool);
 
 impl StaticLayers {
     /// No layers yet; every render is lit by `lighting`.
@@ -193,6 +198,7 @@ impl StaticLayers {
         StaticLayers {
             lighting,
             layers: Default::default(),
+            albedo: Default::default(),
         }
     }
 
@@ -207,15 +213,29 @@ impl StaticLayers {
     fn moving(&self, rig: &Rig) -> RenderScene {
         let mut rs = RenderScene::from_rig(rig, &self.lighting);
         if rs.shadows {
-            rs.occluders = rs
-                .items
-                .iter()
-                .filter(|i| matches!(i.role, Role::Table | Role::Rail))
-                .cloned()
-                .collect();
+            rs.occluders = rs.items.iter().filter(|i| i.role.is_static()).cloned().collect();
         }
-        rs.retain(|r| !matches!(r, Role::Table | Role::Rail));
+        rs.retain(|r| !r.is_static());
         rs
+    }
+
+    /// The IR albedo ([`crate::kinect::ir_albedo`]) of `b`, a colour render
+    /// of `cam` over its static layer: the layer's pixels that show through
+    /// take the layer's albedo, made once
+    /// ([`crate::kinect::ir_albedo_over`]; the same values).
+    pub(crate) fn ir_albedo(&mut self, rig: &Rig, lighting: &Lighting, cam: &Camera, b: &RenderBuffers) -> Vec<f32> {
+        let k = &cam.intrinsics;
+        let key = (cam.name.clone(), k.width, k.height, true);
+        let full = RenderScene::from_rig(rig, lighting);
+        let Some(base) = self.layers.get(&key) else {
+            return crate::kinect::ir_albedo(&full, cam, b);
+        };
+        let base_albedo = self.albedo.entry(key).or_insert_with(|| {
+            let mut rs = RenderScene::from_rig(rig, lighting);
+            rs.retain(|r| r.is_static());
+            crate::kinect::ir_albedo(&rs, cam, base)
+        });
+        crate::kinect::ir_albedo_over(&full, cam, b, base, base_albedo)
     }
 
     fn render_scene(&mut self, rig: &Rig, moving: &RenderScene, cam: &Camera, colour: bool) -> RenderBuffers {
@@ -226,7 +246,7 @@ impl StaticLayers {
             .entry((cam.name.clone(), k.width, k.height, colour))
             .or_insert_with(|| {
                 let mut rs = RenderScene::from_rig(rig, lighting);
-                rs.retain(|r| matches!(r, Role::Table | Role::Rail));
+                rs.retain(|r| r.is_static());
                 rs.render(cam, colour)
             });
         moving.render_over(cam, colour, base)
@@ -279,7 +299,7 @@ fn capture_stills(
         let partner = cam
             .stereo_partner()
             .map(|p| layers.render(rig, &p, scene.sensors == Sensors::Realistic));
-        let albedo = ir_albedo_for(rig, scene, cam, &b);
+        let albedo = ir_albedo_for(rig, scene, cam, &b, layers);
         let inputs = DepthInputs {
             sensors: scene.sensors,
             partner: partner.as_ref(),
@@ -291,10 +311,17 @@ fn capture_stills(
     (frames, masks)
 }
 
-/// The IR albedo of what `cam` sees, for a realistic Kinect; `None` otherwise.
-fn ir_albedo_for(rig: &Rig, scene: &Scene, cam: &Camera, b: &RenderBuffers) -> Option<Vec<f32>> {
+/// The IR albedo of what `cam` sees in `b` (a colour render over the
+/// static layer of `layers`), for a realistic Kinect; `None` otherwise.
+fn ir_albedo_for(
+    rig: &Rig,
+    scene: &Scene,
+    cam: &Camera,
+    b: &RenderBuffers,
+    layers: &mut StaticLayers,
+) -> Option<Vec<f32>> {
     (scene.sensors == Sensors::Realistic && matches!(cam.sensor, SensorModel::Rgbd { .. }))
-        .then(|| crate::kinect::ir_albedo(&RenderScene::from_rig(rig, &scene.lighting), cam, b))
+        .then(|| layers.ir_albedo(rig, &scene.lighting, cam, b))
 }
 
 /// Places the object, lets it settle with the arm at the push start, and
@@ -369,7 +396,7 @@ pub fn run_trial(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions) -> Re
             // only the arm and the object over them.
             let b = video_layers.render_video(rig, &video_cam);
             let albedo = if video_has_depth {
-                ir_albedo_for(rig, scene, &video_cam, &b)
+                ir_albedo_for(rig, scene, &video_cam, &b, &mut video_layers)
             } else {
                 None
             };

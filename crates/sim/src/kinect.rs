@@ -39,7 +39,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use rapier3d::prelude::Vector;
+use rapier3d::prelude::{Pose, Vector};
 
 use crate::camera::Camera;
 use crate::error::{Result, SimError};
@@ -94,70 +94,188 @@ impl KinectModel {
 /// of `buffers` (a render of `scene` from `camera`); 0 where nothing is hit.
 /// Stands in for the surface's IR reflectance.
 pub fn ir_albedo(scene: &RenderScene, camera: &Camera, buffers: &RenderBuffers) -> Vec<f32> {
-    let (w, h) = (buffers.width as usize, buffers.height as usize);
-    let mut by_id: Vec<Vec<usize>> = vec![Vec::new(); 256];
-    for (i, it) in scene.items.iter().enumerate() {
-        by_id[instance_id(it.role) as usize].push(i);
-    }
-    // Ids whose items all look alike (the rails; an arm of one colour): any
-    // of them gives the same albedo, so none needs the nearest-item search.
-    let alike = |a: &Material, b: &Material| match (a, b) {
-        (Material::Wood { dark: x }, Material::Wood { dark: y }) => x == y,
-        (Material::Solid(x), Material::Solid(y)) => x.map(f32::to_bits) == y.map(f32::to_bits),
-        _ => false,
-    };
-    let uniform: Vec<bool> = by_id
-        .iter()
-        .map(|c| {
-            c.iter()
-                .all(|&k| alike(&scene.items[k].material, &scene.items[c[0]].material))
-        })
-        .collect();
-    let inv: Vec<_> = scene.items.iter().map(|it| it.pose.inverse()).collect();
-    let c2w = camera.camera_to_world;
-    let dirs = camera.pixel_dir_map();
-    let k = camera.intrinsics;
-    let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+    let lookup = AlbedoLookup::new(scene, camera);
+    let w = buffers.width as usize;
+    let mut out = vec![0.0f32; w * buffers.height as usize];
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(v, row)| {
         for (u, o) in row.iter_mut().enumerate() {
-            let z = buffers.depth[v * w + u];
-            if !z.is_finite() {
-                continue;
-            }
-            // `camera.pixel_dir_camera(u, v)`, looked up.
-            let (x, y) = match &dirs {
-                Some(m) => m[v * w + u],
-                None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
-            };
-            let p = c2w.transform_point(Vector::new(x, y, 1.0) * z);
-            let id = buffers.instance[v * w + u] as usize;
-            let cands = &by_id[id];
-            let k = match cands.len() {
-                0 => continue,
-                1 => cands[0],
-                _ if uniform[id] => cands[0],
-                _ => *cands
-                    .iter()
-                    .min_by(|&&a, &&b| {
-                        let da = scene.items[a].shape.distance_to_point(&scene.items[a].pose, p, true);
-                        let db = scene.items[b].shape.distance_to_point(&scene.items[b].pose, p, true);
-                        da.total_cmp(&db)
-                    })
-                    .unwrap_or(&cands[0]),
-            };
-            let it = &scene.items[k];
-            let c = match &it.material {
-                Material::Wood { dark } => wood(p, *dark),
-                Material::Solid(c) => *c,
-                Material::Textured(t) => {
-                    let (su, sv) = surface_uv(it.shape.as_typed_shape(), inv[k].transform_point(p));
-                    texture(t, su, sv)
-                }
-            };
-            *o = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+            *o = lookup.at(buffers, u, v);
         }
     });
     out
+}
+
+/// [`ir_albedo`] of a render over a static layer
+/// ([`RenderScene::render_over`]): a pixel that shows the layer unchanged —
+/// the same instance id and depth bits as `base`, an id whose items are all
+/// static ([`Role::is_static`]) — takes its albedo from `base_albedo`
+/// (the layer's own [`ir_albedo`], computed once per camera), since every
+/// input of its value is the same; the others are computed. The result is
+/// bit for bit that of `ir_albedo(scene, camera, buffers)`.
+pub fn ir_albedo_over(
+    scene: &RenderScene,
+    camera: &Camera,
+    buffers: &RenderBuffers,
+    base: &RenderBuffers,
+    base_albedo: &[f32],
+) -> Vec<f32> {
+    let lookup = AlbedoLookup::new(scene, camera);
+    let w = buffers.width as usize;
+    let n = w * buffers.height as usize;
+    if (base.width, base.height) != (buffers.width, buffers.height) || base_albedo.len() != n {
+        return ir_albedo(scene, camera, buffers);
+    }
+    let mut out = vec![0.0f32; n];
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(v, row)| {
+        for (u, o) in row.iter_mut().enumerate() {
+            let i = v * w + u;
+            let id = buffers.instance[i];
+            *o = if lookup.static_only[id as usize]
+                && id == base.instance[i]
+                && buffers.depth[i].to_bits() == base.depth[i].to_bits()
+            {
+                base_albedo[i]
+            } else {
+                lookup.at(buffers, u, v)
+            };
+        }
+    });
+    out
+}
+
+/// What [`ir_albedo`] needs per scene and camera, prepared once.
+struct AlbedoLookup<'a> {
+    scene: &'a RenderScene,
+    /// The items of every instance id.
+    by_id: Vec<Vec<usize>>,
+    /// Ids whose items all look alike (the rails; an arm of one colour): any
+    /// of them gives the same albedo, so none needs the nearest-item search.
+    uniform: Vec<bool>,
+    /// Ids whose items are all static (and at least one).
+    static_only: Vec<bool>,
+    /// Every item's bounding sphere (centre, radius), for the search.
+    spheres: Vec<(Vector, f32)>,
+    inv: Vec<Pose>,
+    c2w: Pose,
+    dirs: Option<std::sync::Arc<Vec<(f32, f32)>>>,
+    k: crate::camera::Intrinsics,
+}
+
+impl<'a> AlbedoLookup<'a> {
+    fn new(scene: &'a RenderScene, camera: &Camera) -> Self {
+        let mut by_id: Vec<Vec<usize>> = vec![Vec::new(); 256];
+        for (i, it) in scene.items.iter().enumerate() {
+            by_id[instance_id(it.role) as usize].push(i);
+        }
+        let alike = |a: &Material, b: &Material| match (a, b) {
+            (Material::Wood { dark: x }, Material::Wood { dark: y }) => x == y,
+            (Material::Solid(x), Material::Solid(y)) => x.map(f32::to_bits) == y.map(f32::to_bits),
+            _ => false,
+        };
+        let uniform = by_id
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .all(|&k| alike(&scene.items[k].material, &scene.items[c[0]].material))
+            })
+            .collect();
+        let static_only = by_id
+            .iter()
+            .map(|c| !c.is_empty() && c.iter().all(|&k| scene.items[k].role.is_static()))
+            .collect();
+        let spheres = scene
+            .items
+            .iter()
+            .map(|it| {
+                let b = it.shape.compute_bounding_sphere(&it.pose);
+                (b.center, b.radius)
+            })
+            .collect();
+        AlbedoLookup {
+            scene,
+            by_id,
+            uniform,
+            static_only,
+            spheres,
+            inv: scene.items.iter().map(|it| it.pose.inverse()).collect(),
+            c2w: camera.camera_to_world,
+            dirs: camera.pixel_dir_map(),
+            k: camera.intrinsics,
+        }
+    }
+
+    /// The albedo luminance at pixel (u, v) of `buffers`.
+    #[inline]
+    fn at(&self, buffers: &RenderBuffers, u: usize, v: usize) -> f32 {
+        let w = buffers.width as usize;
+        let z = buffers.depth[v * w + u];
+        if !z.is_finite() {
+            return 0.0;
+        }
+        let k = &self.k;
+        // `camera.pixel_dir_camera(u, v)`, looked up.
+        let (x, y) = match &self.dirs {
+            Some(m) => m[v * w + u],
+            None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
+        };
+        let p = self.c2w.transform_point(Vector::new(x, y, 1.0) * z);
+        let id = buffers.instance[v * w + u] as usize;
+        let cands = &self.by_id[id];
+        let item = match cands.len() {
+            0 => return 0.0,
+            1 => cands[0],
+            _ if self.uniform[id] => cands[0],
+            _ => self.nearest(cands, p),
+        };
+        let it = &self.scene.items[item];
+        let c = match &it.material {
+            Material::Wood { dark } => wood(p, *dark),
+            Material::Solid(c) => *c,
+            Material::Textured(t) => {
+                let (su, sv) = surface_uv(it.shape.as_typed_shape(), self.inv[item].transform_point(p));
+                texture(t, su, sv)
+            }
+        };
+        0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+    }
+
+    /// The first of `cands` (in their order) nearest to `p` (solid
+    /// distance), as `Iterator::min_by` with `total_cmp` picks it. An item
+    /// whose bounding sphere lies farther from `p` than an item already
+    /// measured cannot be nearest and is skipped: the item with the nearest
+    /// sphere is measured first, to bound the others.
+    fn nearest(&self, cands: &[usize], p: Vector) -> usize {
+        let items = &self.scene.items;
+        let dist = |k: usize| items[k].shape.distance_to_point(&items[k].pose, p, true);
+        // A lower bound of the distance, rounded down by 0.1 mm for safety.
+        let bound = |k: usize| {
+            let (c, r) = self.spheres[k];
+            (p - c).length() - r - 1e-4
+        };
+        let first = *cands
+            .iter()
+            .min_by(|&&a, &&b| bound(a).total_cmp(&bound(b)))
+            .expect("two or more candidates");
+        let first_d = dist(first);
+        let mut limit = first_d;
+        let mut best: Option<(usize, f32)> = None;
+        for &k in cands {
+            let d = if k == first {
+                first_d
+            } else if bound(k) > limit {
+                continue;
+            } else {
+                dist(k)
+            };
+            if best.is_none_or(|(_, b)| d.total_cmp(&b) == std::cmp::Ordering::Less) {
+                best = Some((k, d));
+            }
+            if d < limit {
+                limit = d;
+            }
+        }
+        best.map_or(cands[0], |(k, _)| k)
+    }
 }
 
 /// Applies the realistic Kinect model to true depths (`INFINITY` = no
@@ -421,6 +539,60 @@ mod tests {
             }
         }
         assert!(checked > 100 && dropped > 20, "{checked} checked, {dropped} dropped");
+    }
+
+    #[test]
+    fn the_pruned_search_and_the_static_layer_give_the_full_albedo() {
+        let s = Scene::load(scene_path("kuka")).unwrap();
+        let rig = crate::physics::Rig::new(&s).unwrap();
+        let cam = Camera::from_spec(&s.cameras[0]).scaled(160, 120);
+        let rs = RenderScene::from_rig(&rig, &s.lighting);
+        let b = rs.render(&cam, true);
+        // The nearest-item search against all candidates, as `min_by` does it.
+        let lookup = AlbedoLookup::new(&rs, &cam);
+        let arm = instance_id(crate::physics::Role::Arm(0)) as usize;
+        assert!(
+            lookup.by_id[arm].len() > 2 && !lookup.uniform[arm],
+            "the arm's links differ"
+        );
+        let mut arm_pixels = 0;
+        for v in 0..120 {
+            for u in 0..160 {
+                let i = v * 160 + u;
+                if b.instance[i] as usize != arm || !b.depth[i].is_finite() {
+                    continue;
+                }
+                arm_pixels += 1;
+                let p = cam
+                    .camera_to_world
+                    .transform_point(cam.pixel_dir_camera(u as f32, v as f32) * b.depth[i]);
+                let cands = &lookup.by_id[arm];
+                let full = *cands
+                    .iter()
+                    .min_by(|&&a, &&c| {
+                        let da = rs.items[a].shape.distance_to_point(&rs.items[a].pose, p, true);
+                        let dc = rs.items[c].shape.distance_to_point(&rs.items[c].pose, p, true);
+                        da.total_cmp(&dc)
+                    })
+                    .unwrap();
+                assert_eq!(lookup.nearest(cands, p), full, "pixel ({u}, {v})");
+            }
+        }
+        assert!(arm_pixels > 200, "{arm_pixels} arm pixels");
+        // Over a static layer: the same bits as the albedo of the whole render.
+        let mut stat = RenderScene::from_rig(&rig, &s.lighting);
+        stat.retain(|r| r.is_static());
+        let base = stat.render(&cam, true);
+        let mut moving = RenderScene::from_rig(&rig, &s.lighting);
+        moving.retain(|r| !r.is_static());
+        let over = moving.render_over(&cam, true, &base);
+        let bits = |a: &[f32]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let reused = ir_albedo_over(&rs, &cam, &over, &base, &ir_albedo(&stat, &cam, &base));
+        assert_eq!(bits(&reused), bits(&ir_albedo(&rs, &cam, &over)));
+        assert!(
+            over.instance.iter().filter(|&&i| i == 1).count() > 160 * 120 / 4,
+            "the table shows"
+        );
     }
 
     #[test]

@@ -33,6 +33,14 @@ pub enum Role {
     Object(usize),
 }
 
+impl Role {
+    /// Whether the role never moves in a trial (the table and its rails):
+    /// what the static layer of a trial's renders holds.
+    pub fn is_static(&self) -> bool {
+        matches!(self, Role::Table | Role::Rail)
+    }
+}
+
 /// Instance id written into masks for each role (0 = nothing hit).
 pub fn instance_id(role: Role) -> u8 {
     match role {
