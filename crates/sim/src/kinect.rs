@@ -108,7 +108,7 @@ pub fn ir_albedo(scene: &RenderScene, camera: &Camera, buffers: &RenderBuffers) 
 /// [`ir_albedo`] of a render over a static layer
 /// ([`RenderScene::render_over`]): a pixel that shows the layer unchanged —
 /// the same instance id and depth bits as `base`, an id whose items are all
-/// static ([`Role::is_static`]) — takes its albedo from `base_albedo`
+/// static ([`Role::is_static`](crate::physics::Role::is_static)) — takes its albedo from `base_albedo`
 /// (the layer's own [`ir_albedo`], computed once per camera), since every
 /// input of its value is the same; the others are computed. The result is
 /// bit for bit that of `ir_albedo(scene, camera, buffers)`.
