@@ -100,7 +100,8 @@ pub struct LearnArgs {
     pub k_selection: afford_learner::meta::KSelection,
     /// How much each output prototype counts in the meta-clustering: `equal`
     /// (Sec. 4.2.2.1, the default) or `wins`, once per training sample it won
-    /// (not in the thesis; docs/kstar.md). `predict` takes the same option.
+    /// (not in the thesis; docs/kstar.md). Like `--culling` it is a choice of
+    /// the classifier, not saved with the model: give `predict` the same.
     #[arg(long, default_value = "equal", value_parser = parse_cluster_weights)]
     pub cluster_weights: ClusterWeights,
     /// Where to save the trained learner (rewritten after every epoch).

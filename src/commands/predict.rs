@@ -26,7 +26,8 @@ pub struct PredictArgs {
     #[arg(long)]
     pub culling: bool,
     /// How much each output prototype counts in the meta-clustering (`equal`
-    /// or `wins`), as `learn --cluster-weights`.
+    /// or `wins`), as `learn --cluster-weights`; not saved with the model, so
+    /// give the value `learn` was given.
     #[arg(long, default_value = "equal", value_parser = super::learn::parse_cluster_weights)]
     pub cluster_weights: afford_learner::prelude::ClusterWeights,
     /// A column copied into the output's first column to say which row

@@ -116,7 +116,8 @@ fn the_remedies_run_on_the_recorded_campaign() {
         })
         .collect();
     assert_eq!(pairs.len(), 9, "{line}");
-    let best = pairs.iter().fold(pairs[0], |b, &p| if p.1 > b.1 { p } else { b });
+    // The printed values are rounded to 3 decimals: k*'s is the largest.
+    let best = pairs.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
     let k: usize = out
         .split("k* = ")
         .nth(1)
@@ -126,7 +127,11 @@ fn the_remedies_run_on_the_recorded_campaign() {
         .unwrap()
         .parse()
         .unwrap();
-    assert_eq!(k, best.0, "{line}");
+    let chosen = pairs
+        .iter()
+        .find(|p| p.0 == k)
+        .unwrap_or_else(|| panic!("k* {k} not in {line}"));
+    assert_eq!(chosen.1, best, "{line}");
     let o = afford(&dir, &["learn", "--k-selection", "stability:1"]);
     assert!(!o.status.success());
     let err = crate::common::stderr(&o);

@@ -152,7 +152,9 @@ pub fn kmeans<R: Rng + ?Sized>(
     Ok(ws.run(points, k, restarts, max_iterations, rng))
 }
 
-/// Checks point weights: one per point, each finite and positive.
+/// Checks point weights: one per point, each a finite multiplicity ≥ 1
+/// (below 1 the pair counts of the adjusted Rand index and the `n − k` of
+/// Calinski–Harabasz lose their meaning).
 pub(crate) fn check_weights(weights: &[f64], n: usize) -> Result<(), LearnerError> {
     if weights.len() != n {
         return Err(LearnerError::DimensionMismatch {
@@ -161,11 +163,11 @@ pub(crate) fn check_weights(weights: &[f64], n: usize) -> Result<(), LearnerErro
             got: weights.len(),
         });
     }
-    if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+    if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 1.0)) {
         return Err(LearnerError::invalid(
             "weights",
             format!("{} at point {i}", weights[i]),
-            "finite weights > 0",
+            "finite multiplicities >= 1",
         ));
     }
     Ok(())
@@ -174,7 +176,8 @@ pub(crate) fn check_weights(weights: &[f64], n: usize) -> Result<(), LearnerErro
 /// Reusable buffers for k-means on `n` points of `dim` values with up to
 /// `max_k` clusters, so that the Lloyd loop allocates nothing.
 ///
-/// The points may carry weights ([`Workspace::with_weights`]): k-means then
+/// The points may carry weights, multiplicities ≥ 1
+/// ([`Workspace::with_weights`]): k-means then
 /// minimises `Σ_i w_i |x_i − c_{a(i)}|²`, its centroids are weighted means
 /// and its k-means++ draws are proportional to `w_i D²(x_i)` (the first
 /// centre proportional to `w_i`). For an integer weight this is k-means on
@@ -219,7 +222,7 @@ impl Workspace {
     }
 
     /// The same buffers for weighted points (checked by the caller, one
-    /// positive finite weight per point). All-unit weights are the
+    /// finite weight ≥ 1 per point). All-unit weights are the
     /// unweighted workspace.
     pub(crate) fn with_weights(mut self, weights: &[f64]) -> Self {
         debug_assert_eq!(weights.len(), self.n);

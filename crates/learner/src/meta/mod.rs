@@ -266,6 +266,7 @@ pub fn meta_cluster<R: Rng + ?Sized>(
     params: &MetaClusterParams,
     rng: &mut R,
 ) -> Result<MetaClustering, LearnerError> {
+    params.check()?;
     let n = check_points(points, dim)?;
     meta_cluster_weighted(points, &vec![1.0; n], dim, params, rng)
 }
@@ -279,8 +280,10 @@ pub fn meta_cluster<R: Rng + ?Sized>(
 /// implementation weights its k-means by activations (`docs/kstar.md`).
 /// Unit weights give [`meta_cluster`]'s result bit for bit.
 ///
-/// Errors: those of [`meta_cluster`], and a weight that is not finite and
-/// positive or a weight count other than the number of points.
+/// Weights are multiplicities: each finite and at least 1 (win counts are).
+///
+/// Errors: those of [`meta_cluster`], and a weight that is not finite or
+/// below 1, or a weight count other than the number of points.
 pub fn meta_cluster_weighted<R: Rng + ?Sized>(
     points: &[f64],
     weights: &[f64],

@@ -251,6 +251,17 @@ mod tests {
         };
         let err = meta_cluster(&pts, 1, &bad, &mut ChaCha8Rng::seed_from_u64(2)).unwrap_err();
         assert!(err.to_string().contains("resamples"), "{err}");
+        // Weights are multiplicities: below 1, NaN or missing is an error naming them.
+        for w_bad in [0.5, f64::NAN, 0.0] {
+            let mut w2 = w;
+            w2[3] = w_bad;
+            let e = meta_cluster_weighted(&pts, &w2, 1, &params, &mut ChaCha8Rng::seed_from_u64(2)).unwrap_err();
+            assert!(
+                e.to_string().contains("weights") && e.to_string().contains("point 3"),
+                "{e}"
+            );
+        }
+        assert!(meta_cluster_weighted(&pts, &w[..11], 1, &params, &mut ChaCha8Rng::seed_from_u64(2)).is_err());
     }
 
     #[test]
