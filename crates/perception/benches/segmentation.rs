@@ -37,6 +37,7 @@ impl Owned {
             },
             field_of_view: None,
             background: None,
+            background_image: None,
         }
     }
 }

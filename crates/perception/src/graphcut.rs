@@ -20,7 +20,9 @@
 //!   squared 4-neighbour difference, t-links infinite for the hard seeds
 //!   (foreground to the source, background to the sink) and, for unseeded
 //!   pixels, optional intensity/colour-histogram data terms
-//!   `μ · −ln Pr(I_p | seeds)` learnt from the seeds.
+//!   `μ · −ln Pr(I_p | seeds)` learnt from the seeds;
+//!   [`graph_cut_with_background`] adds a background-difference term
+//!   against the same camera's image of the empty scene (not in Alg. 6).
 //!
 //! No maintained Rust crate offers a BK max-flow for image grids (a general
 //! Edmonds–Karp, e.g. `pathfinding`'s, is orders of magnitude too slow on a
@@ -595,7 +597,7 @@ pub enum ImageRef<'a> {
     Rgb(&'a RgbImage),
 }
 
-impl ImageRef<'_> {
+impl<'a> ImageRef<'a> {
     /// `(width, height)`.
     pub fn dimensions(&self) -> (u32, u32) {
         match self {
@@ -611,8 +613,8 @@ impl ImageRef<'_> {
         }
     }
 
-    fn raw(&self) -> &[u8] {
-        match self {
+    fn raw(&self) -> &'a [u8] {
+        match *self {
             ImageRef::Gray(g) => g.as_raw(),
             ImageRef::Rgb(c) => c.as_raw(),
         }
@@ -637,6 +639,10 @@ pub struct GraphCutParams {
     /// σ of the n-link weights in intensity units; `None` = √(mean squared
     /// 4-neighbour difference) of the image. Default `None`.
     pub sigma: Option<f64>,
+    /// μ_B, weight of the background-difference data term of unseeded
+    /// pixels (not in Alg. 6; [`graph_cut_with_background`]); 0 = off.
+    /// Default 0.
+    pub background_weight: f64,
 }
 
 impl Default for GraphCutParams {
@@ -647,6 +653,7 @@ impl Default for GraphCutParams {
             data_weight: 0.0,
             bins: 32,
             sigma: None,
+            background_weight: 0.0,
         }
     }
 }
@@ -709,6 +716,71 @@ pub fn mean_squared_neighbour_difference(image: ImageRef<'_>) -> f64 {
 /// (`InvalidInput` naming them), no foreground seed (`NoObject`), no
 /// background seed (`InvalidInput`).
 pub fn graph_cut(image: ImageRef<'_>, seeds: &SeedMap, params: &GraphCutParams) -> Result<GraphCut> {
+    graph_cut_with_background(image, None, seeds, params)
+}
+
+/// [`graph_cut`] with a background-difference data term (not in Alg. 6):
+/// `background` is the same camera's image of the empty scene, registered
+/// to `image` (same size and kind), and each unseeded pixel `p` is scored
+/// by how well the background explains it. The background frame is
+/// recorded earlier, under a slightly different light and exposure (the
+/// reason the thesis found background subtraction alone insufficient,
+/// Sec. 6.2.2.1), so per channel `c` a gain `g_c` (the median of
+/// `I_p / B_p` over the background seeds) and a spread `σ_c` (1.4826 × the
+/// median of `|r_p|` over the background seeds, at least one grey level)
+/// are estimated from the seeds, and with the residual
+/// `r_p = I_p − g_c·B_p`:
+///
+/// * labelling `p` background costs `μ_B · Σ_c (r_c² / (2σ_c²) + ln(σ_c√(2π)))`
+///   (a Gaussian residual: the table as the background frame saw it);
+/// * labelling it foreground costs `μ_B · Σ_c ln 256` (any grey level);
+///
+/// both less their minimum. A pixel is thus pulled to the foreground once
+/// its residual exceeds about 2.5 σ. The term only decides pixels the
+/// seeds leave open — on the Katana rig, a textureless face of the object
+/// on which stereo has no depth. It also pulls pixels far from any seed to
+/// the foreground (a shadow the light change moved, an arm surface whose
+/// shading changed with it), so with the term the cut keeps only the
+/// foreground connected to a foreground seed (in the cut's
+/// [`Connectivity`]). `μ_B` is
+/// [`GraphCutParams::background_weight`]; with `background` `None` or
+/// `μ_B = 0` this is [`graph_cut`].
+///
+/// Errors: as [`graph_cut`], and a background of another size or kind than
+/// the image, or a negative or non-finite `μ_B` (`InvalidInput`).
+///
+/// ```
+/// use afford_perception::graphcut::{graph_cut_with_background, GraphCutParams, ImageRef, Seed, SeedMap};
+/// use image::{GrayImage, Luma};
+/// // A table at grey 120 (80 in the darker background frame) and a dark
+/// // patch at 40 whose middle has no seed.
+/// let mut img = GrayImage::from_pixel(20, 10, Luma([120]));
+/// let bg = GrayImage::from_pixel(20, 10, Luma([80]));
+/// let mut seeds = SeedMap::new(20, 10);
+/// for y in 0..10 {
+///     for x in 0..20 {
+///         if (8..16).contains(&x) {
+///             img.put_pixel(x, y, Luma([40]));
+///         }
+///         let seed = match x {
+///             0..=3 => Seed::Background,
+///             8 => Seed::Foreground,
+///             _ => Seed::Unknown,
+///         };
+///         seeds.set(x as i64, y as i64, seed);
+///     }
+/// }
+/// let params = GraphCutParams { background_weight: 1.0, ..Default::default() };
+/// let cut = graph_cut_with_background(ImageRef::Gray(&img), Some(ImageRef::Gray(&bg)), &seeds, &params).unwrap();
+/// // The unseeded dark patch is foreground, the unseeded table background.
+/// assert!(cut.mask.data[5 * 20 + 12] && !cut.mask.data[5 * 20 + 18]);
+/// ```
+pub fn graph_cut_with_background(
+    image: ImageRef<'_>,
+    background: Option<ImageRef<'_>>,
+    seeds: &SeedMap,
+    params: &GraphCutParams,
+) -> Result<GraphCut> {
     let (w, h) = image.dimensions();
     if (w, h) != (seeds.width, seeds.height) || seeds.data.len() != w as usize * h as usize {
         return Err(PerceptionError::InvalidInput(format!(
@@ -733,6 +805,22 @@ pub fn graph_cut(image: ImageRef<'_>, seeds: &SeedMap, params: &GraphCutParams) 
             "graph cut: `bins` must be in 2..=256, got {}",
             params.bins
         )));
+    }
+    if !(params.background_weight.is_finite() && params.background_weight >= 0.0) {
+        return Err(PerceptionError::InvalidInput(format!(
+            "graph cut: `background_weight` must be finite and ≥ 0, got {}",
+            params.background_weight
+        )));
+    }
+    if let Some(b) = background {
+        if b.dimensions() != (w, h) || b.channels() != image.channels() {
+            return Err(PerceptionError::InvalidInput(format!(
+                "graph cut: the background image is {:?} with {} channel(s) but the image is {w}×{h} with {}",
+                b.dimensions(),
+                b.channels(),
+                image.channels()
+            )));
+        }
     }
     if let Some(s) = params.sigma {
         if !(s.is_finite() && s > 0.0) {
@@ -829,6 +917,10 @@ pub fn graph_cut(image: ImageRef<'_>, seeds: &SeedMap, params: &GraphCutParams) 
     } else {
         None
     };
+    let against = match background {
+        Some(b) if params.background_weight > 0.0 => Some(BackgroundModel::fit(image, b, seeds)),
+        _ => None,
+    };
     for (p, s) in seeds.data.iter().enumerate() {
         match s {
             Seed::Foreground => g.add_tweights(p, f32::INFINITY, 0.0)?,
@@ -839,19 +931,126 @@ pub fn graph_cut(image: ImageRef<'_>, seeds: &SeedMap, params: &GraphCutParams) 
                     // Labelling p background cuts s→p: pay −ln Pr(I|bg).
                     g.add_tweights(p, cb[b], cf[b])?;
                 }
+                if let Some(m) = &against {
+                    let (as_bg, as_fg) = m.costs(p);
+                    let mu = params.background_weight;
+                    g.add_tweights(p, (mu * as_bg) as f32, (mu * as_fg) as f32)?;
+                }
             }
         }
     }
     let flow = g.maxflow();
+    let mut data = g.source_side();
+    if against.is_some() {
+        data = connected_to_seeds(&data, seeds, params.connectivity);
+    }
     Ok(GraphCut {
         mask: BinaryMask {
             width: w,
             height: h,
-            data: g.source_side(),
+            data,
         },
         flow,
         sigma,
     })
+}
+
+/// The pixels of `mask` connected within it to a foreground seed.
+fn connected_to_seeds(mask: &[bool], seeds: &SeedMap, connectivity: Connectivity) -> Vec<bool> {
+    let (w, h) = (seeds.width as i64, seeds.height as i64);
+    let mut kept = vec![false; mask.len()];
+    let mut stack: Vec<usize> = (0..mask.len())
+        .filter(|&p| mask[p] && seeds.data[p] == Seed::Foreground)
+        .collect();
+    for &p in &stack {
+        kept[p] = true;
+    }
+    let offsets: &[(i64, i64)] = match connectivity {
+        Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
+        Connectivity::Eight => &[(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)],
+    };
+    while let Some(p) = stack.pop() {
+        let (x, y) = (p as i64 % w, p as i64 / w);
+        for &(dx, dy) in offsets {
+            let (u, v) = (x + dx, y + dy);
+            if u >= 0 && v >= 0 && u < w && v < h {
+                let q = (v * w + u) as usize;
+                if mask[q] && !kept[q] {
+                    kept[q] = true;
+                    stack.push(q);
+                }
+            }
+        }
+    }
+    kept
+}
+
+/// The background frame's explanation of the image, per channel: the gain
+/// and residual spread of [`graph_cut_with_background`], fitted on the
+/// background seeds.
+struct BackgroundModel<'a> {
+    image: &'a [u8],
+    background: &'a [u8],
+    channels: usize,
+    gain: Vec<f64>,
+    sigma: Vec<f64>,
+}
+
+impl<'a> BackgroundModel<'a> {
+    fn fit(image: ImageRef<'a>, background: ImageRef<'a>, seeds: &SeedMap) -> Self {
+        let (im, bg, ch) = (image.raw(), background.raw(), image.channels());
+        let median = |v: &mut Vec<f64>| -> Option<f64> {
+            if v.is_empty() {
+                return None;
+            }
+            let mid = v.len() / 2;
+            let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+            Some(*m)
+        };
+        let bg_seeds: Vec<usize> = (0..seeds.data.len())
+            .filter(|&p| seeds.data[p] == Seed::Background)
+            .collect();
+        let mut gain = Vec::with_capacity(ch);
+        let mut sigma = Vec::with_capacity(ch);
+        for c in 0..ch {
+            let mut ratios: Vec<f64> = bg_seeds
+                .iter()
+                .filter(|&&p| bg[p * ch + c] > 0)
+                .map(|&p| im[p * ch + c] as f64 / bg[p * ch + c] as f64)
+                .collect();
+            let g = median(&mut ratios).unwrap_or(1.0);
+            let mut abs_res: Vec<f64> = bg_seeds
+                .iter()
+                .map(|&p| (im[p * ch + c] as f64 - g * bg[p * ch + c] as f64).abs())
+                .collect();
+            let s = median(&mut abs_res).map_or(1.0, |m| (1.4826 * m).max(1.0));
+            gain.push(g);
+            sigma.push(s);
+        }
+        BackgroundModel {
+            image: im,
+            background: bg,
+            channels: ch,
+            gain,
+            sigma,
+        }
+    }
+
+    /// (cost of labelling pixel `p` background, cost of foreground), both
+    /// ≥ 0 and one of them 0, before the weight μ_B.
+    fn costs(&self, p: usize) -> (f64, f64) {
+        let ch = self.channels;
+        let ln_sqrt_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+        let mut as_bg = 0.0;
+        for c in 0..ch {
+            let r = self.image[p * ch + c] as f64 - self.gain[c] * self.background[p * ch + c] as f64;
+            let s = self.sigma[c];
+            as_bg += r * r / (2.0 * s * s) + s.ln() + ln_sqrt_2pi;
+        }
+        let as_fg = ch as f64 * 256f64.ln();
+        let m = as_bg.min(as_fg);
+        (as_bg - m, as_fg - m)
+    }
 }
 
 #[cfg(test)]
@@ -1145,9 +1344,108 @@ mod tests {
             },
             GraphCutParams { bins: 1, ..p },
             GraphCutParams { sigma: Some(0.0), ..p },
+            GraphCutParams {
+                background_weight: -0.5,
+                ..p
+            },
         ] {
             let e = graph_cut(ImageRef::Gray(&img), &seeds, &bad).unwrap_err();
             assert!(matches!(e, PerceptionError::InvalidInput(_)), "{bad:?}: {e}");
+        }
+        // A background of another size or kind.
+        let small = GrayImage::new(3, 4);
+        let rgb = RgbImage::new(4, 4);
+        for bg in [ImageRef::Gray(&small), ImageRef::Rgb(&rgb)] {
+            let e = graph_cut_with_background(ImageRef::Gray(&img), Some(bg), &seeds, &p).unwrap_err();
+            assert!(e.to_string().contains("background image"), "{e}");
+        }
+    }
+
+    /// A scene like the Katana book's: a bright label stripe (seeded, as
+    /// stereo matches its edges) beside a plain dark panel without seeds (no
+    /// depth on it) and a strip of table left open with a shadow in it,
+    /// recorded under a brighter light than its background frame, with
+    /// noise. The stripe's
+    /// edge with the panel is far stronger than the panel's with the table,
+    /// so the seeds and the boundary alone cut the panel off.
+    fn open_patch_scene(seed: u64) -> (GrayImage, GrayImage, SeedMap) {
+        let (w, h) = (60u32, 40u32);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut img = GrayImage::new(w, h);
+        let mut bg = GrayImage::new(w, h);
+        let mut seeds = SeedMap::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                // A table with a grain: the background under a light 10 %
+                // dimmer than the trial's.
+                let table = 130.0 + 20.0 * ((x as f64) * 0.7).sin();
+                let object = (20..40).contains(&x) && (10..30).contains(&y);
+                let label = object && x < 23;
+                // A shadow the light change moved: on the table in the
+                // image, not in the background frame, apart from the object.
+                let shadow = (42..47).contains(&x) && y < 6;
+                let mut noise = || rng.random_range(-3.0..3.0);
+                let v = match (object, label) {
+                    (true, true) => 230.0,
+                    (true, false) => 80.0,
+                    _ if shadow => 0.4 * table,
+                    _ => table,
+                };
+                img.put_pixel(x, y, image::Luma([(v + noise()).round() as u8]));
+                bg.put_pixel(x, y, image::Luma([(0.9 * table + noise()).round() as u8]));
+                // Foreground seeds only on the label; the table seeded but
+                // for a strip on either side of the object.
+                let seed = if label {
+                    Seed::Foreground
+                } else if !object && !(12..48).contains(&x) {
+                    Seed::Background
+                } else {
+                    Seed::Unknown
+                };
+                seeds.set(x as i64, y as i64, seed);
+            }
+        }
+        (img, bg, seeds)
+    }
+
+    #[test]
+    fn the_background_term_decides_the_unseeded_pixels_as_the_background_frame_explains_them() {
+        for seed in 0..5 {
+            let (img, bg, seeds) = open_patch_scene(seed);
+            let truth = |x: u32, y: u32| (20..40).contains(&x) && (10..30).contains(&y);
+            let errors = |mask: &BinaryMask| {
+                (0..mask.height)
+                    .flat_map(|y| (0..mask.width).map(move |x| (x, y)))
+                    .filter(|&(x, y)| mask.data[(y * mask.width + x) as usize] != truth(x, y))
+                    .count()
+            };
+            let off = GraphCutParams::default();
+            let on = GraphCutParams {
+                background_weight: 1.0,
+                ..off
+            };
+            // Off, or with no background image, it is the plain cut.
+            let plain = graph_cut(ImageRef::Gray(&img), &seeds, &off).unwrap();
+            let zero =
+                graph_cut_with_background(ImageRef::Gray(&img), Some(ImageRef::Gray(&bg)), &seeds, &off).unwrap();
+            let none = graph_cut_with_background(ImageRef::Gray(&img), None, &seeds, &on).unwrap();
+            assert_eq!(plain, zero);
+            assert_eq!(plain, none);
+            // The plain cut keeps the label alone; the term gives the
+            // object its panel too and leaves the table, 10 % brighter than
+            // in the background frame, to the background, and the shadow,
+            // which it pulls to the foreground, is not connected to a seed.
+            let with = graph_cut_with_background(ImageRef::Gray(&img), Some(ImageRef::Gray(&bg)), &seeds, &on).unwrap();
+            assert!(
+                errors(&plain.mask) > 300,
+                "seed {seed}: plain cut {} errors",
+                errors(&plain.mask)
+            );
+            assert!(
+                errors(&with.mask) <= 4,
+                "seed {seed}: with the term {} errors",
+                errors(&with.mask)
+            );
         }
     }
 }

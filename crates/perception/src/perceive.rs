@@ -25,7 +25,6 @@
 
 use image::{GrayImage, RgbImage};
 
-use crate::cloud::DepthImage;
 use crate::contact::{detect_contact, detect_contact_rgbd, ContactParams, Reference};
 use crate::effect::{appearance_features, motion_features_a, motion_features_b, shape_change_features, EffectParams};
 use crate::error::{PerceptionError, Result};
@@ -115,7 +114,7 @@ pub struct TrialPerception {
 
 fn segment_still(
     still: &Still,
-    background: Option<&DepthImage>,
+    background: Option<&Still>,
     field_of_view: Option<&BinaryMask>,
     params: &SegmentParams,
     expected: &[[f32; 3]],
@@ -129,6 +128,11 @@ fn segment_still(
         (None, Some(c)) => Some(ImageRef::Rgb(c)),
         _ => None,
     };
+    let background_image = background.and_then(|b| match (&b.intensity, &b.colour) {
+        (Some(g), _) => Some(ImageRef::Gray(g)),
+        (None, Some(c)) => Some(ImageRef::Rgb(c)),
+        _ => None,
+    });
     segment_expecting(
         &Frame {
             depth,
@@ -136,7 +140,8 @@ fn segment_still(
             camera_to_table: &still.camera.camera_to_world,
             image,
             field_of_view,
-            background,
+            background: background.and_then(|b| b.depth.as_ref()),
+            background_image,
         },
         params,
         expected,
@@ -213,12 +218,9 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
         Rig::Katana => params.katana_segmentation,
         Rig::Kuka => params.kuka_segmentation,
     };
-    // The same camera's depth of the empty scene, when the recording has it.
-    let background_depth = rec
-        .still(Stage::Background, &still.camera.name)
-        .ok()
-        .and_then(|s| s.depth.as_ref());
-    let before = segment_still(still, background_depth, field_of_view.as_ref(), &seg_params, &[])?;
+    // The same camera's frame of the empty scene, when the recording has it.
+    let background_still = rec.still(Stage::Background, &still.camera.name).ok();
+    let before = segment_still(still, background_still, field_of_view.as_ref(), &seg_params, &[])?;
     let Some(Video {
         camera: video_cam,
         frames,
@@ -316,7 +318,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
             };
             let after = segment_still(
                 after_still,
-                background_depth,
+                background_still,
                 field_of_view.as_ref(),
                 &seg_params,
                 &expected,

@@ -23,7 +23,7 @@
 //!    (intrinsics and `world_to_camera`) as foreground seeds `S_FI`, the
 //!    table points within [`SegmentParams::background_seed_height`] of P and
 //!    the dropped regions as background seeds `S_BI`, and the image is cut by
-//!    [`graph_cut`] (`Y_FI`, `Y_BI`). Pixels without depth (stereo occlusion
+//!    [`graph_cut`](crate::graphcut::graph_cut) (`Y_FI`, `Y_BI`). Pixels without depth (stereo occlusion
 //!    shadows, the Kinect's depth edges), the points between the two seed
 //!    heights and a band of [`SegmentParams::background_seed_gap`] pixels
 //!    around the foreground seeds are unseeded: the image decides them (the
@@ -53,13 +53,13 @@
 //! dominant-plane mask 0.89–0.97; table normal within 0.02°; 20–30 ms per
 //! 640×480 frame (`benches/segmentation.rs`).
 
-use image::GrayImage;
+use image::{GrayImage, RgbImage};
 use imageproc::distance_transform::Norm;
 
 use crate::cloud::{depth_to_table_cloud, DepthImage, Intrinsics, PointCloud, Rigid};
 use crate::cluster::{euclidean_components, mean_shift, near_points, MeanShiftParams};
 use crate::error::{PerceptionError, Result};
-use crate::graphcut::{graph_cut, GraphCutParams, ImageRef, Seed, SeedMap};
+use crate::graphcut::{graph_cut_with_background, GraphCutParams, ImageRef, Seed, SeedMap};
 use crate::plane::{ransac_plane, Plane, RansacParams};
 use crate::shape2d::BinaryMask;
 
@@ -86,6 +86,12 @@ pub struct Frame<'a> {
     /// start), registered to `depth`; used by
     /// [`SegmentParams::background_depth`]. `None`: no background frame.
     pub background: Option<&'a DepthImage>,
+    /// The same camera's image of the empty scene (the trial folder's
+    /// `background/`), registered to `image` and of its kind; used by the
+    /// graph cut's background-difference term
+    /// ([`GraphCutParams::background_weight`](crate::graphcut::GraphCutParams::background_weight)).
+    /// `None`: no background image.
+    pub background_image: Option<ImageRef<'a>>,
 }
 
 /// Outlier removal in the object cluster (see [`SegmentParams::outliers`]).
@@ -246,7 +252,12 @@ pub struct SegmentParams {
     /// Step 4: the graph cut runs in the bounding box of the foreground seeds
     /// grown by this many pixels. Default 40.
     pub roi_margin: u32,
-    /// Step 4: graph-cut energy. Default: 8-connected, λ = 1, no data term.
+    /// Step 4: graph-cut energy. Default: 8-connected, λ = 1, no data term
+    /// and no background-difference term
+    /// ([`GraphCutParams::background_weight`] 0: on the Katana tuning seeds
+    /// it recovers the book's plain cover but gives the other objects their
+    /// cast shadows, which stereo leaves without depth; crate README).
+    /// The background-difference term uses [`Frame::background_image`].
     pub graph_cut: GraphCutParams,
     /// Step 5: erosion α of the foreground image (pixels, L∞ ball). In
     /// [`Mode::DominantPlane`] the radius of the closing of the cluster's
@@ -594,7 +605,7 @@ fn to_gray(mask: &BinaryMask) -> GrayImage {
 ///     }
 /// }
 /// let depth = DepthImage::new(w, h, depth)?;
-/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)), field_of_view: None, background: None };
+/// let frame = Frame { depth: &depth, intrinsics: &k, camera_to_table: &cam, image: Some(ImageRef::Gray(&grey)), field_of_view: None, background: None, background_image: None };
 /// let seg = segment(&frame, &SegmentParams::katana())?;
 /// assert_eq!(seg.mask.data.iter().filter(|&&m| m).count(), box_px);
 /// assert!(seg.plane.normal[2] > 0.9999);
@@ -634,7 +645,22 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
                     im.dimensions()
                 )))
             }
-            _ => {}
+            Some(im) => {
+                if let Some(b) = frame.background_image {
+                    let same_kind = matches!(
+                        (im, b),
+                        (ImageRef::Gray(_), ImageRef::Gray(_)) | (ImageRef::Rgb(_), ImageRef::Rgb(_))
+                    );
+                    if b.dimensions() != (w, h) || !same_kind {
+                        return Err(PerceptionError::InvalidInput(format!(
+                            "segmentation: `background_image` is {:?} ({}) but `image` is {w}×{h} ({})",
+                            b.dimensions(),
+                            if matches!(b, ImageRef::Gray(_)) { "grey" } else { "RGB" },
+                            if matches!(im, ImageRef::Gray(_)) { "grey" } else { "RGB" },
+                        )));
+                    }
+                }
+            }
         }
     }
     // Step 1: table cloud and plane; the inliers are Y_BR.
@@ -864,14 +890,26 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
                 data: seeds,
             };
             let n_bg = seeds.count(Seed::Background);
-            let cut = match frame.image.expect("checked above") {
-                ImageRef::Gray(g) => {
-                    let sub = image::imageops::crop_imm(g, roi.u0, roi.v0, rw, rh).to_image();
-                    graph_cut(ImageRef::Gray(&sub), &seeds, &params.graph_cut)?
+            let crop_grey = |g: &GrayImage| image::imageops::crop_imm(g, roi.u0, roi.v0, rw, rh).to_image();
+            let crop_rgb = |c: &RgbImage| image::imageops::crop_imm(c, roi.u0, roi.v0, rw, rh).to_image();
+            let cut = match (frame.image.expect("checked above"), frame.background_image) {
+                (ImageRef::Gray(g), bg) => {
+                    let sub = crop_grey(g);
+                    let bg = match bg {
+                        Some(ImageRef::Gray(b)) => Some(crop_grey(b)),
+                        _ => None,
+                    };
+                    let bg = bg.as_ref().map(ImageRef::Gray);
+                    graph_cut_with_background(ImageRef::Gray(&sub), bg, &seeds, &params.graph_cut)?
                 }
-                ImageRef::Rgb(c) => {
-                    let sub = image::imageops::crop_imm(c, roi.u0, roi.v0, rw, rh).to_image();
-                    graph_cut(ImageRef::Rgb(&sub), &seeds, &params.graph_cut)?
+                (ImageRef::Rgb(c), bg) => {
+                    let sub = crop_rgb(c);
+                    let bg = match bg {
+                        Some(ImageRef::Rgb(b)) => Some(crop_rgb(b)),
+                        _ => None,
+                    };
+                    let bg = bg.as_ref().map(ImageRef::Rgb);
+                    graph_cut_with_background(ImageRef::Rgb(&sub), bg, &seeds, &params.graph_cut)?
                 }
             };
             (to_gray(&cut.mask), (n_fg, n_bg))
@@ -1025,6 +1063,7 @@ mod tests {
             image: Some(ImageRef::Gray(&grey)),
             field_of_view: None,
             background: None,
+            background_image: None,
         };
         let area = |hull_fill| {
             let p = SegmentParams {
@@ -1127,6 +1166,7 @@ mod tests {
             image: Some(ImageRef::Gray(&grey)),
             field_of_view: None,
             background,
+            background_image: None,
         };
         let p = SegmentParams {
             mean_shift: MeanShiftParams {
@@ -1233,6 +1273,7 @@ mod tests {
             image: Some(ImageRef::Gray(&grey)),
             field_of_view: None,
             background: None,
+            background_image: None,
         };
         let p = SegmentParams {
             workspace: None,
@@ -1286,6 +1327,7 @@ mod tests {
             image: Some(ImageRef::Gray(&grey)),
             field_of_view: None,
             background: None,
+            background_image: None,
         };
         let p = SegmentParams {
             workspace: None,
@@ -1343,6 +1385,7 @@ mod tests {
             image: Some(ImageRef::Gray(&grey)),
             field_of_view,
             background: None,
+            background_image: None,
         };
         let p = SegmentParams {
             mean_shift: MeanShiftParams {
@@ -1396,10 +1439,24 @@ mod tests {
             image: None,
             field_of_view: None,
             background: None,
+            background_image: None,
         };
         // Graph cut without an image.
         let e = segment(&frame, &SegmentParams::katana()).unwrap_err();
         assert!(e.to_string().contains("image"), "{e}");
+        // A background image of another size or kind than the image.
+        let grey = GrayImage::new(9, 7);
+        let small = GrayImage::new(8, 7);
+        let rgb = RgbImage::new(9, 7);
+        for bg in [ImageRef::Gray(&small), ImageRef::Rgb(&rgb)] {
+            let f = Frame {
+                image: Some(ImageRef::Gray(&grey)),
+                background_image: Some(bg),
+                ..frame
+            };
+            let e = segment(&f, &SegmentParams::katana()).unwrap_err();
+            assert!(e.to_string().contains("background_image"), "{e}");
+        }
         // A bare plane: nothing above it.
         let p = SegmentParams {
             mode: Mode::DominantPlane,

@@ -12,7 +12,7 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma|background-term] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
@@ -115,6 +115,18 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
                 (format!("link neighbourhood {radius} px"), p)
             })
             .collect();
+    }
+    if which == "background-term" {
+        // The Katana graph cut's background-difference data term (μ_B): the
+        // Bumblebee's image of the empty scene decides the pixels stereo
+        // left without depth (the book's plain cover).
+        let mut out = Vec::new();
+        for mu in [0.0, 0.1, 0.3, 1.0, 3.0] {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.graph_cut.background_weight = mu;
+            out.push((format!("graph cut background weight {mu:.1}"), p));
+        }
+        return out;
     }
     if which == "sigma" {
         // The Katana graph cut's n-link σ: from each window's own image (the

@@ -74,6 +74,7 @@ fn run(r: &Rendered, params: &SegmentParams) -> (afford_perception::Result<Segme
         image: Some(image),
         field_of_view: None,
         background: None,
+        background_image: None,
     };
     let m = r
         .pre
