@@ -890,28 +890,10 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
                 data: seeds,
             };
             let n_bg = seeds.count(Seed::Background);
-            let crop_grey = |g: &GrayImage| image::imageops::crop_imm(g, roi.u0, roi.v0, rw, rh).to_image();
-            let crop_rgb = |c: &RgbImage| image::imageops::crop_imm(c, roi.u0, roi.v0, rw, rh).to_image();
-            let cut = match (frame.image.expect("checked above"), frame.background_image) {
-                (ImageRef::Gray(g), bg) => {
-                    let sub = crop_grey(g);
-                    let bg = match bg {
-                        Some(ImageRef::Gray(b)) => Some(crop_grey(b)),
-                        _ => None,
-                    };
-                    let bg = bg.as_ref().map(ImageRef::Gray);
-                    graph_cut_with_background(ImageRef::Gray(&sub), bg, &seeds, &params.graph_cut)?
-                }
-                (ImageRef::Rgb(c), bg) => {
-                    let sub = crop_rgb(c);
-                    let bg = match bg {
-                        Some(ImageRef::Rgb(b)) => Some(crop_rgb(b)),
-                        _ => None,
-                    };
-                    let bg = bg.as_ref().map(ImageRef::Rgb);
-                    graph_cut_with_background(ImageRef::Rgb(&sub), bg, &seeds, &params.graph_cut)?
-                }
-            };
+            let crop = |im: ImageRef<'_>| roi.crop(im, rw, rh);
+            let sub = crop(frame.image.expect("checked above"));
+            let bg = frame.background_image.map(crop);
+            let cut = graph_cut_with_background(sub.view(), bg.as_ref().map(Cropped::view), &seeds, &params.graph_cut)?;
             (to_gray(&cut.mask), (n_fg, n_bg))
         }
     };
@@ -987,7 +969,30 @@ struct Roi {
     v1: u32,
 }
 
+/// A window cut out of an [`ImageRef`], owned.
+enum Cropped {
+    Gray(GrayImage),
+    Rgb(RgbImage),
+}
+
+impl Cropped {
+    fn view(&self) -> ImageRef<'_> {
+        match self {
+            Cropped::Gray(g) => ImageRef::Gray(g),
+            Cropped::Rgb(c) => ImageRef::Rgb(c),
+        }
+    }
+}
+
 impl Roi {
+    /// The `rw` × `rh` window of `im` at the window's corner.
+    fn crop(&self, im: ImageRef<'_>, rw: u32, rh: u32) -> Cropped {
+        match im {
+            ImageRef::Gray(g) => Cropped::Gray(image::imageops::crop_imm(g, self.u0, self.v0, rw, rh).to_image()),
+            ImageRef::Rgb(c) => Cropped::Rgb(image::imageops::crop_imm(c, self.u0, self.v0, rw, rh).to_image()),
+        }
+    }
+
     /// A full-size mask with `m` (the window's size) pasted in.
     fn paste(&self, m: &GrayImage, w: u32, h: u32) -> BinaryMask {
         let mut data = vec![false; w as usize * h as usize];
