@@ -5,7 +5,8 @@
 //! Realistic depth models (issue #14 targets): `kinect depth 640x480` (render,
 //! IR albedo, projector shadow, quantisation) ≤ 10 ms and `stereo block
 //! matching 640x480` (noisy greyscale pair and the matcher, on renders made
-//! beforehand) ≤ 40 ms.
+//! beforehand) ≤ 40 ms; `kinect depth 640x480 over the static layer` is the
+//! Kinect frame as the rig makes it during a trial.
 //!
 //! A KUKA trial on realistic sensors with 30 fps 320×240 video
 //! (`realistic_trial/kuka_push_with_video_320x240`) ≤ 1 s.
@@ -16,7 +17,7 @@ use std::path::PathBuf;
 
 use afford_sim::camera::Camera;
 use afford_sim::capture::{run_trial, CaptureOptions};
-use afford_sim::kinect::{ir_albedo, kinect_depth};
+use afford_sim::kinect::{ir_albedo, ir_albedo_over, kinect_depth};
 use afford_sim::physics::{Jittered, Rig};
 use afford_sim::render::RenderScene;
 use afford_sim::scene::{Scene, Sensors};
@@ -112,6 +113,28 @@ fn realistic_depth(c: &mut Criterion) {
     });
     g.bench_function("kinect parts/model 640x480", |b| {
         b.iter(|| kinect_depth(&cam, &buf.depth, Some(&a), 1, 0))
+    });
+    // A frame as the rig makes it during a trial (`capture::StaticLayers`):
+    // the arm and the object rendered over the table's static layer (colour
+    // and depth, as the Kinect's RGB-D frame needs), the layer's IR albedo
+    // reused where it shows through, then the Kinect model. The layer and
+    // its albedo are made once per camera, before the loop.
+    let full = kuka_render_scene(&s);
+    let mut fixed = kuka_render_scene(&s);
+    fixed.retain(|r| r.is_static());
+    let mut moving = kuka_render_scene(&s);
+    if moving.shadows {
+        moving.occluders = fixed.items.clone();
+    }
+    moving.retain(|r| !r.is_static());
+    let base = fixed.render(&cam, false);
+    let base_albedo = ir_albedo(&fixed, &cam, &base);
+    g.bench_function("kinect depth 640x480 over the static layer", |b| {
+        b.iter(|| {
+            let buf = moving.render_over(&cam, false, &base);
+            let a = ir_albedo_over(&full, &cam, &buf, &base, &base_albedo);
+            kinect_depth(&cam, &buf.depth, Some(&a), 1, 0)
+        })
     });
     let ks = scene("katana");
     let mut rig = Rig::new(&ks).expect("rig");
