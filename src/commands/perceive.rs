@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use afford_perception::cloud::{write_ply, PlyFormat};
 use afford_perception::perceive::{mask_image, perceive_trial, PerceiveParams, Rig, TrialPerception};
+use afford_perception::quadric::QuadricFitting;
 use afford_perception::trial_folder::TrialFolder;
 
 use super::{csv_field, CliError};
@@ -35,6 +36,19 @@ pub struct PerceiveArgs {
     /// Seed of RANSAC and of the particle filter.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// How the curvature features' quadric (Eq. 6.1) is fitted: least-squares
+    /// (the thesis) or biweight (robust to stereo depth smeared across the
+    /// object's edges; crates/perception/README.md).
+    #[arg(long, default_value = "least-squares", value_parser = parse_quadric_fitting)]
+    pub curvature_fit: QuadricFitting,
+}
+
+/// `--curvature-fit`'s parser.
+pub fn parse_quadric_fitting(s: &str) -> Result<QuadricFitting, String> {
+    QuadricFitting::parse(s).ok_or_else(|| {
+        let names: Vec<&str> = QuadricFitting::ALL.iter().map(|(n, _)| *n).collect();
+        format!("`{s}`: expected {}", names.join(" or "))
+    })
 }
 
 fn write_err(path: &Path, e: impl std::fmt::Display) -> CliError {
@@ -241,6 +255,7 @@ pub fn run(a: PerceiveArgs) -> Result<(), CliError> {
     params.katana_segmentation.ransac.seed = a.seed;
     params.kuka_segmentation.ransac.seed = a.seed;
     params.colour_tracking.particle.seed = a.seed;
+    params.features3d.quadric_fitting = a.curvature_fit;
     let (mut ok, mut failed) = (0usize, 0usize);
     let mut stdout_error: Option<CliError> = None;
     for Trial { dir, name } in &trials {

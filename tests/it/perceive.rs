@@ -232,3 +232,19 @@ fn perceive_reports_failures_per_trial() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("nowhere"), "{}", stderr(&o));
 }
+
+#[test]
+fn perceive_names_the_curvature_fits_it_knows() {
+    let dir = scratch("perceive-curvature-fit");
+    let o = afford(
+        &dir,
+        &["perceive", "--frames", "t", "--curvature-fit", "ransac", "--out", "p"],
+    );
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("--curvature-fit") && err.contains("`ransac`: expected least-squares or biweight"),
+        "{err}"
+    );
+    assert!(!dir.join("p").exists(), "nothing written on a usage error");
+}

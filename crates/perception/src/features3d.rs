@@ -88,7 +88,7 @@
 use crate::error::{PerceptionError, Result};
 use crate::features::FeatureVector;
 use crate::plane::fit_plane_lsq;
-use crate::quadric::{fit_quadric, QuadricFit};
+use crate::quadric::{fit_quadric_with, QuadricFit, QuadricFitting};
 
 /// Number of O^b features (Sec. 6.2.1.3, Katana rig).
 pub const N_OB: usize = 36;
@@ -204,6 +204,10 @@ pub struct Features3dParams {
     /// [`PerceptionError::FitFailed`], as before — 40 of the 126 pushes of
     /// the KUKA campaign (`docs/results/kuka.md`).
     pub require_global_curvature: bool,
+    /// How Eq. 6.1 is fitted to each part: least squares as the thesis
+    /// does (the default) or Tukey's biweight, which gives no weight to
+    /// depth smeared across an occlusion edge ([`QuadricFitting`]).
+    pub quadric_fitting: QuadricFitting,
 }
 
 impl Default for Features3dParams {
@@ -213,6 +217,7 @@ impl Default for Features3dParams {
             extent_trim: 0.02,
             min_normal_z: 0.25,
             require_global_curvature: false,
+            quadric_fitting: QuadricFitting::LeastSquares,
         }
     }
 }
@@ -401,7 +406,7 @@ fn surface_of(part: Part, pts: &[[f32; 3]], params: &Features3dParams, required:
         }
         return Ok(s);
     }
-    match fit_quadric(pts) {
+    match fit_quadric_with(pts, params.quadric_fitting) {
         Ok(q) => {
             s.curvatures = Some(axis_curvatures(&q));
             s.quadric = Some(q);

@@ -29,7 +29,7 @@ use crate::contact::{detect_contact, detect_contact_rgbd, ContactParams, Referen
 use crate::effect::{appearance_features, motion_features_a, motion_features_b, shape_change_features, EffectParams};
 use crate::error::{PerceptionError, Result};
 use crate::features::FeatureVector;
-use crate::features3d::{object_features_b, object_features_c};
+use crate::features3d::{object_features_b_with, object_features_c_with, Features3dParams};
 use crate::graphcut::ImageRef;
 use crate::recording::{Recording, Stage, Video};
 use crate::segment::{segment_expecting, Frame, SegmentParams, Segmentation};
@@ -65,6 +65,9 @@ pub struct PerceiveParams {
     pub contact: ContactParams,
     /// Effect features.
     pub effect: EffectParams,
+    /// The 3-D shape features O^b (Katana) and O^c (KUKA, before and after
+    /// the push, so E^c too).
+    pub features3d: Features3dParams,
     /// KUKA: segment the after-push frame expecting the object where the
     /// depth tracker left it ([`crate::segment::segment_expecting`] with
     /// the tracked model at the last frame's pose), so that an object the
@@ -82,6 +85,7 @@ impl Default for PerceiveParams {
             cloud_tracking: CloudTrackParams::default(),
             contact: ContactParams::default(),
             effect: EffectParams::default(),
+            features3d: Features3dParams::default(),
             after_from_tracker: true,
         }
     }
@@ -274,7 +278,7 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
                 SHAPE2D_NAMES.iter().map(|s| s.to_string()).collect(),
                 oa.to_array().to_vec(),
             )?;
-            let ob = object_features_b(&before.object.points)?;
+            let ob = object_features_b_with(&before.object.points, &params.features3d)?;
             let ea = motion_features_a(&moving)?;
             let ed = appearance_features(&colour, &moving, &params.effect)?;
             Ok(TrialPerception {
@@ -330,8 +334,8 @@ pub fn perceive_recording(rec: &Recording, params: &PerceiveParams) -> Result<Tr
                 detect_contact_rgbd(&colour, &depths, &windows, Reference::PreviousFrame, &params.contact)?
                     .or_motion_onset(&trajectory, params.contact.motion_onset)?;
             let moving = trajectory.since_frame(contact_frame);
-            let oc_before = object_features_c(&before.object.points)?;
-            let oc_after = object_features_c(&after.object.points)?;
+            let oc_before = object_features_c_with(&before.object.points, &params.features3d)?;
+            let oc_after = object_features_c_with(&after.object.points, &params.features3d)?;
             let eb = motion_features_b(&moving, &params.effect)?;
             let ec = shape_change_features(&oc_before, &oc_after)?;
             Ok(TrialPerception {

@@ -10,6 +10,20 @@
 //! surface such as the top of a can lying on the table gives a negative
 //! eigenvalue of about `−1/(2R)` across its axis. [`QuadricFit::principal_curvatures`]
 //! gives the geometric curvatures `2λ` for comparison.
+//!
+//! ## Fitting: least squares (the thesis) or a robust biweight
+//!
+//! The thesis fits Eq. 6.1 by least squares ([`QuadricFitting::LeastSquares`],
+//! the default). Block-matched stereo smears depth across an object's
+//! occlusion edges, so a few points at a box top's border lie centimetres
+//! below its face; least squares bends the quadric towards them and a flat
+//! face gets a curvature. [`QuadricFitting::Biweight`] is the textbook
+//! robust alternative, with no constant chosen on our data: iteratively
+//! reweighted least squares with Tukey's biweight, `w = (1 − (r/cσ̂)²)²`
+//! for `|r| < cσ̂`, `c = 4.685` (95 % efficiency at Gaussian residuals) and
+//! σ̂ = 1.4826 · MAD of the residuals (Huber & Ronchetti, *Robust
+//! Statistics*, 2nd ed., 2009, Secs. 4.8 and 7.8), started from the least
+//! squares fit.
 
 use nalgebra::{Matrix2, Matrix6, Vector6};
 
@@ -37,9 +51,72 @@ impl QuadricFit {
     }
 }
 
-/// Fits Eq. 6.1 to points (table frame). Needs ≥ 6 finite points that are
-/// not degenerate in X–Y (e.g. all on a line); otherwise a typed failure.
+/// How the coefficients of Eq. 6.1 are estimated from the points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QuadricFitting {
+    /// Ordinary least squares over every point, as the thesis fits Eq. 6.1.
+    #[default]
+    LeastSquares,
+    /// Tukey's biweight by iteratively reweighted least squares (module
+    /// docs): points far from the surface, such as stereo depth smeared
+    /// across an occlusion edge, get no weight.
+    Biweight,
+}
+
+impl QuadricFitting {
+    /// Every setting with its name, as the CLI spells it.
+    pub const ALL: [(&'static str, QuadricFitting); 2] = [
+        ("least-squares", QuadricFitting::LeastSquares),
+        ("biweight", QuadricFitting::Biweight),
+    ];
+
+    /// The setting named `s` (`least-squares` or `biweight`); `None` for
+    /// any other name.
+    pub fn parse(s: &str) -> Option<QuadricFitting> {
+        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, f)| *f)
+    }
+}
+
+/// Tukey's biweight tuning constant, in units of the residuals' robust
+/// scale: 95 % asymptotic efficiency at Gaussian residuals.
+const BIWEIGHT_C: f64 = 4.685;
+/// σ̂ = `MAD_TO_SIGMA` · median |r − median r| estimates a Gaussian σ.
+const MAD_TO_SIGMA: f64 = 1.4826;
+/// At most this many reweighting steps of [`QuadricFitting::Biweight`].
+const BIWEIGHT_MAX_STEPS: usize = 50;
+
+/// Fits Eq. 6.1 to points (table frame) by least squares. Needs ≥ 6 finite
+/// points that are not degenerate in X–Y (e.g. all on a line); otherwise a
+/// typed failure.
 pub fn fit_quadric(points: &[[f32; 3]]) -> Result<QuadricFit> {
+    fit_quadric_with(points, QuadricFitting::LeastSquares)
+}
+
+/// [`fit_quadric`] with the estimator chosen: with
+/// [`QuadricFitting::Biweight`] the least-squares fit is reweighted until
+/// the coefficients settle; the weighted fit must leave at least six points
+/// with weight and be non-degenerate, or the result is a typed failure.
+/// `rms` is the RMS residual over every point either way.
+///
+/// ```
+/// use afford_perception::quadric::{fit_quadric_with, QuadricFitting};
+///
+/// // A flat 10 cm face at 5 cm height, and 5 % of its points smeared
+/// // 3 cm down, as stereo depth does at an occlusion edge.
+/// let mut pts = Vec::new();
+/// for i in 0..40 {
+///     for j in 0..40 {
+///         let (x, y) = (0.5 + i as f32 * 0.0025, j as f32 * 0.0025);
+///         let smeared = i == 0 || i == 39;
+///         pts.push([x, y, if smeared { 0.02 } else { 0.05 }]);
+///     }
+/// }
+/// let ls = fit_quadric_with(&pts, QuadricFitting::LeastSquares).unwrap();
+/// let bw = fit_quadric_with(&pts, QuadricFitting::Biweight).unwrap();
+/// assert!(ls.eigenvalues[1] < -1.0); // bent towards the smeared points
+/// assert!(bw.eigenvalues.iter().all(|k| k.abs() < 1e-6)); // the face
+/// ```
+pub fn fit_quadric_with(points: &[[f32; 3]], fitting: QuadricFitting) -> Result<QuadricFit> {
     if points.len() < 6 {
         return Err(PerceptionError::TooFewPoints {
             what: "quadric",
@@ -77,35 +154,12 @@ pub fn fit_quadric(points: &[[f32; 3]]) -> Result<QuadricFit> {
         let (x, y) = ((p[0] as f64 - c[0]) / s, (p[1] as f64 - c[1]) / s);
         (Vector6::new(x * x, x * y, y * y, x, y, 1.0), (p[2] as f64 - c[2]) / s)
     };
-    let mut ata = Matrix6::<f64>::zeros();
-    let mut atb = Vector6::<f64>::zeros();
-    for p in points {
-        let (r, z) = row(p);
-        ata += r * r.transpose();
-        atb += r * z;
+    let rows: Vec<(Vector6<f64>, f64)> = points.iter().map(row).collect();
+    let mut q = weighted_solve(&rows, None)?;
+    if fitting == QuadricFitting::Biweight {
+        q = biweight(&rows, q)?;
     }
-    let svd = ata.svd(true, true);
-    let smax = svd.singular_values.max();
-    if svd.singular_values.min() <= 1e-10 * smax {
-        return Err(PerceptionError::FitFailed {
-            what: "quadric",
-            reason: "points are degenerate in X–Y (collinear or too few distinct)".into(),
-        });
-    }
-    let q = svd.solve(&atb, 0.0).map_err(|e| PerceptionError::FitFailed {
-        what: "quadric",
-        reason: e.to_string(),
-    })?;
-    let rms = (points
-        .iter()
-        .map(|p| {
-            let (r, z) = row(p);
-            (r.dot(&q) - z).powi(2)
-        })
-        .sum::<f64>()
-        / n)
-        .sqrt()
-        * s;
+    let rms = (rows.iter().map(|(r, z)| (r.dot(&q) - z).powi(2)).sum::<f64>() / n).sqrt() * s;
     let coefficients = [q[0] / s, q[1] / s, q[2] / s, q[3], q[4], q[5] * s];
     let (a, b, cc) = (coefficients[0], coefficients[1], coefficients[2]);
     let eig = Matrix2::new(a, b, b, cc).symmetric_eigen();
@@ -122,6 +176,84 @@ pub fn fit_quadric(points: &[[f32; 3]]) -> Result<QuadricFit> {
         directions: [dir(i0), dir(i1)],
         rms,
     })
+}
+
+/// The (weighted) least-squares solution of the design rows `(r, z)`; a
+/// typed failure when the system is degenerate.
+fn weighted_solve(rows: &[(Vector6<f64>, f64)], weights: Option<&[f64]>) -> Result<Vector6<f64>> {
+    let mut ata = Matrix6::<f64>::zeros();
+    let mut atb = Vector6::<f64>::zeros();
+    for (i, (r, z)) in rows.iter().enumerate() {
+        let w = weights.map_or(1.0, |w| w[i]);
+        if w > 0.0 {
+            ata += (r * r.transpose()) * w;
+            atb += r * (z * w);
+        }
+    }
+    let svd = ata.svd(true, true);
+    let smax = svd.singular_values.max();
+    if svd.singular_values.min() <= 1e-10 * smax {
+        return Err(PerceptionError::FitFailed {
+            what: "quadric",
+            reason: "points are degenerate in X–Y (collinear or too few distinct)".into(),
+        });
+    }
+    svd.solve(&atb, 0.0).map_err(|e| PerceptionError::FitFailed {
+        what: "quadric",
+        reason: e.to_string(),
+    })
+}
+
+/// The median of `v` (reordered in place); `v` is not empty.
+fn median(v: &mut [f64]) -> f64 {
+    let m = v.len() / 2;
+    let (_, hi, _) = v.select_nth_unstable_by(m, f64::total_cmp);
+    let hi = *hi;
+    if v.len() % 2 == 1 {
+        hi
+    } else {
+        let lo = v[..m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (lo + hi)
+    }
+}
+
+/// Tukey-biweight IRLS from the least-squares solution `q` (module docs).
+fn biweight(rows: &[(Vector6<f64>, f64)], mut q: Vector6<f64>) -> Result<Vector6<f64>> {
+    let mut res = vec![0.0f64; rows.len()];
+    let mut weights = vec![0.0f64; rows.len()];
+    for _ in 0..BIWEIGHT_MAX_STEPS {
+        for (e, (r, z)) in res.iter_mut().zip(rows) {
+            *e = r.dot(&q) - z;
+        }
+        let mut dev = res.clone();
+        let centre = median(&mut dev);
+        dev.iter_mut().for_each(|d| *d = (*d - centre).abs());
+        let sigma = MAD_TO_SIGMA * median(&mut dev);
+        // Half the points (or more) on the surface exactly: nothing to reweight.
+        if sigma <= 1e-12 {
+            break;
+        }
+        let cut = BIWEIGHT_C * sigma;
+        let mut kept = 0usize;
+        for (w, e) in weights.iter_mut().zip(&res) {
+            let u = e / cut;
+            *w = if u.abs() < 1.0 { (1.0 - u * u).powi(2) } else { 0.0 };
+            kept += usize::from(*w > 0.0);
+        }
+        if kept < 6 {
+            return Err(PerceptionError::FitFailed {
+                what: "quadric",
+                reason: format!("the biweight left {kept} of {} points with weight", rows.len()),
+            });
+        }
+        let next = weighted_solve(rows, Some(&weights))?;
+        let step = (next - q).amax();
+        q = next;
+        if step <= 1e-10 * (1.0 + q.amax()) {
+            break;
+        }
+    }
+    Ok(q)
 }
 
 #[cfg(test)]
@@ -196,6 +328,88 @@ mod tests {
         let f = fit_quadric(&pts).unwrap();
         assert!(f.eigenvalues.iter().all(|l| l.abs() < 0.5), "{:?}", f.eigenvalues);
         assert!((f.coefficients[3] - 0.3).abs() < 0.01 && (f.coefficients[4] + 0.2).abs() < 0.01);
+    }
+
+    /// `pts` with the points of the outer `share` of the X range on each
+    /// side dropped `drop` metres, as block-matched stereo smears a face's
+    /// depth towards the table across an occlusion edge.
+    fn smeared(mut pts: Vec<[f32; 3]>, share: f32, drop: f32) -> Vec<[f32; 3]> {
+        let (lo, hi) = pts
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
+        let band = share * (hi - lo);
+        for p in &mut pts {
+            if p[0] < lo + band || p[0] > hi - band {
+                p[2] -= drop;
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn the_biweight_ignores_smeared_edges_that_bend_the_least_squares_fit() {
+        // A box top (flat, 0.3 mm noise) with 4 % of its width on each side
+        // smeared 2 cm down.
+        let face = grid(|_, _| Some(0.05), 0.05, 3e-4, 5);
+        let pts = smeared(face.clone(), 0.04, 0.02);
+        let ls = fit_quadric_with(&pts, QuadricFitting::LeastSquares).unwrap();
+        let bw = fit_quadric_with(&pts, QuadricFitting::Biweight).unwrap();
+        assert!(ls.eigenvalues[1] < -2.0, "least squares bends: {:?}", ls.eigenvalues);
+        assert!(
+            bw.eigenvalues.iter().all(|k| k.abs() < 0.2),
+            "biweight: {:?}",
+            bw.eigenvalues
+        );
+        // A can's top (R = 3.3 cm, axis along Y) with its two flanks smeared:
+        // the biweight keeps −1/(2R) across the axis within 10 %.
+        let r = 0.033;
+        let can = grid(
+            |x, _| (x.abs() < 0.5 * r).then(|| (r * r - x * x).sqrt()),
+            0.05,
+            3e-4,
+            6,
+        );
+        let bw = fit_quadric_with(&smeared(can, 0.05, 0.02), QuadricFitting::Biweight).unwrap();
+        let across = bw.eigenvalues[1];
+        assert!(
+            (across + 0.5 / r).abs() < 0.1 * 0.5 / r,
+            "can: {:?} vs {}",
+            bw.eigenvalues,
+            -0.5 / r
+        );
+    }
+
+    #[test]
+    fn the_biweight_agrees_with_least_squares_on_clean_points() {
+        for (seed, noise) in [(7, 0.0), (8, 5e-4)] {
+            let pts = grid(
+                |x, y| Some(4.0 * x * x - 1.5 * x * y + 1.0 * y * y + 0.1 * x),
+                0.05,
+                noise,
+                seed,
+            );
+            let ls = fit_quadric_with(&pts, QuadricFitting::LeastSquares).unwrap();
+            let bw = fit_quadric_with(&pts, QuadricFitting::Biweight).unwrap();
+            for (a, b) in ls.eigenvalues.iter().zip(&bw.eigenvalues) {
+                assert!(
+                    (a - b).abs() < 0.05 * a.abs().max(1.0),
+                    "{:?} vs {:?}",
+                    ls.eigenvalues,
+                    bw.eigenvalues
+                );
+            }
+            // Least squares is `fit_quadric`, bit for bit.
+            assert_eq!(ls, fit_quadric(&pts).unwrap());
+        }
+    }
+
+    #[test]
+    fn fitting_names_parse_and_others_do_not() {
+        for (name, f) in QuadricFitting::ALL {
+            assert_eq!(QuadricFitting::parse(name), Some(f));
+        }
+        assert_eq!(QuadricFitting::parse("ransac"), None);
+        assert_eq!(QuadricFitting::default(), QuadricFitting::LeastSquares);
     }
 
     #[test]
