@@ -14,16 +14,19 @@
 //! ## Fitting: least squares (the thesis) or a robust biweight
 //!
 //! The thesis fits Eq. 6.1 by least squares ([`QuadricFitting::LeastSquares`],
-//! the default). Block-matched stereo smears depth across an object's
-//! occlusion edges, so a few points at a box top's border lie centimetres
-//! below its face; least squares bends the quadric towards them and a flat
-//! face gets a curvature. [`QuadricFitting::Biweight`] is the textbook
-//! robust alternative, with no constant chosen on our data: iteratively
-//! reweighted least squares with Tukey's biweight, `w = (1 − (r/cσ̂)²)²`
-//! for `|r| < cσ̂`, `c = 4.685` (95 % efficiency at Gaussian residuals) and
-//! σ̂ = 1.4826 · MAD of the residuals (Huber & Ronchetti, *Robust
-//! Statistics*, 2nd ed., 2009, Secs. 4.8 and 7.8), started from the least
-//! squares fit.
+//! the default). Where a few points lie far off the surface — depth
+//! smeared across an occlusion edge, a stray match — least squares bends
+//! the quadric towards them and a flat face gets a curvature.
+//! [`QuadricFitting::Biweight`] is the textbook robust alternative, with no
+//! constant chosen on our data: iteratively reweighted least squares with
+//! Tukey's biweight, `w = (1 − (r/cσ̂)²)²` for `|r| < cσ̂`, `c = 4.685`
+//! (95 % efficiency at Gaussian residuals) and σ̂ = MAD / 0.6745, the MAD
+//! taken about the residuals' median (the bisquare defaults of MATLAB's
+//! `robustfit` and of statsmodels' `TukeyBiweight`), started from the least
+//! squares fit. On the simulated Katana rig's block-matched stereo it does
+//! not help: what spreads the curvature features there is a fifth of a
+//! cloud's points, not a few (`crates/perception/README.md`, "The curvature
+//! fit on block-matched stereo").
 
 use nalgebra::{Matrix2, Matrix6, Vector6};
 
@@ -80,7 +83,7 @@ impl QuadricFitting {
 /// Tukey's biweight tuning constant, in units of the residuals' robust
 /// scale: 95 % asymptotic efficiency at Gaussian residuals.
 const BIWEIGHT_C: f64 = 4.685;
-/// σ̂ = `MAD_TO_SIGMA` · median |r − median r| estimates a Gaussian σ.
+/// σ̂ = `MAD_TO_SIGMA` · median |r − median r| estimates a Gaussian σ (1 / 0.6745).
 const MAD_TO_SIGMA: f64 = 1.4826;
 /// At most this many reweighting steps of [`QuadricFitting::Biweight`].
 const BIWEIGHT_MAX_STEPS: usize = 50;
