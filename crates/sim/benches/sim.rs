@@ -115,10 +115,11 @@ fn realistic_depth(c: &mut Criterion) {
         b.iter(|| kinect_depth(&cam, &buf.depth, Some(&a), 1, 0))
     });
     // A frame as the rig makes it during a trial (`capture::StaticLayers`):
-    // the arm and the object rendered over the table's static layer (colour
-    // and depth, as the Kinect's RGB-D frame needs), the layer's IR albedo
-    // reused where it shows through, then the Kinect model. The layer and
-    // its albedo are made once per camera, before the loop.
+    // the arm and the object rendered over the table's static layer (depth
+    // only, like the whole-frame benchmark above; the rig renders colour too
+    // for the Kinect's RGB image), the layer's IR albedo reused where it
+    // shows through, then the Kinect model. The layer and its albedo are
+    // made once per camera, before the loop.
     let full = kuka_render_scene(&s);
     let mut fixed = kuka_render_scene(&s);
     fixed.retain(|r| r.is_static());
