@@ -226,9 +226,18 @@ pub struct SegmentParams {
     /// ([`crate::cluster::euclidean_components`], PCL's
     /// `EuclideanClusterExtraction`) smaller than a share of the largest are
     /// dropped: a block matcher's mismatches (a repeated label pattern
-    /// matched one period off) float centimetres off the surface, inside
-    /// the mean-shift bandwidth. Default: radius 3 cm, share 0.25. `None`
-    /// keeps the whole cluster, as Alg. 6.
+    /// matched one period off) and the arm's links over the object at the
+    /// push start (block-matched where the object's print lies behind
+    /// them) float centimetres off the surface, inside the mean-shift
+    /// bandwidth. Default: radius 3 cm, share 0.75, chosen on the Katana
+    /// tuning seeds 0–9 (80 trials, realistic sensors) from shares 0.10,
+    /// 0.25, 0.50, 0.75 and 1: the object cloud's purity (share of its
+    /// points on the object's true pixels) 5th percentile 0.756, 0.771,
+    /// 0.900, 0.907, 0.907 — the arm's component is 27–51 % of the drink
+    /// carton's own — and below 1 so that an object whose sparse stereo
+    /// surface falls into components of similar size keeps them (crate
+    /// README). On the KUKA tuning seeds 0–1 every setting scored the same.
+    /// `None` keeps the whole cluster, as Alg. 6.
     pub outliers: Option<ClusterOutliers>,
     /// Step 3: fewest points the object cluster may have. Default 50.
     pub min_object_points: usize,
@@ -303,7 +312,7 @@ impl SegmentParams {
             },
             outliers: Some(ClusterOutliers {
                 radius: 0.03,
-                min_share: 0.25,
+                min_share: 0.75,
             }),
             min_object_points: 50,
             background_seed_height: 0.003,
@@ -1126,6 +1135,62 @@ mod tests {
         let (s, o, f, n) = regions(2);
         assert_eq!((s.len(), o.len(), f.len(), n), (1, 1, 1, 3));
         assert!(s.is_disjoint(&f) && s.is_disjoint(&o));
+    }
+
+    /// A box with, beside it and 10 cm higher, a patch of the arm's points
+    /// (the arm's links over the object at the push start) 40 % of the
+    /// box's size: the mean shift joins them in one cluster, and the
+    /// cluster-outlier step drops the patch at the default share (0.75) but
+    /// keeps it at 0.25.
+    #[test]
+    fn a_floating_component_of_the_cluster_is_dropped_at_the_default_share() {
+        let (k, cam) = top_down_camera();
+        let (w, h) = (k.width, k.height);
+        let mut depth = vec![0.6f32; (w * h) as usize];
+        let mut grey = GrayImage::from_pixel(w, h, image::Luma([110]));
+        let (mut box_px, mut patch_px) = (0usize, 0usize);
+        for v in 0..h {
+            for u in 0..w {
+                let (x, y) = ((u as f32 - k.cx) / k.fx * 0.55, (v as f32 - k.cy) / k.fy * 0.55);
+                if x.abs() < 0.05 && y.abs() < 0.04 {
+                    depth[(v * w + u) as usize] = 0.55;
+                    grey.put_pixel(u, v, image::Luma([200]));
+                    box_px += 1;
+                } else if (97..109).contains(&u) && (50..70).contains(&v) {
+                    depth[(v * w + u) as usize] = 0.45;
+                    grey.put_pixel(u, v, image::Luma([60]));
+                    patch_px += 1;
+                }
+            }
+        }
+        assert!(
+            patch_px * 100 > box_px * 30 && patch_px * 100 < box_px * 50,
+            "{patch_px} of {box_px}"
+        );
+        let depth = DepthImage::new(w, h, depth).unwrap();
+        let frame = Frame {
+            depth: &depth,
+            intrinsics: &k,
+            camera_to_table: &cam,
+            image: Some(ImageRef::Gray(&grey)),
+            field_of_view: None,
+            background: None,
+            background_image: None,
+        };
+        let high = |share: f64| {
+            let p = SegmentParams {
+                outliers: Some(ClusterOutliers {
+                    min_share: share,
+                    ..SegmentParams::katana().outliers.unwrap()
+                }),
+                ..SegmentParams::katana()
+            };
+            let seg = segment(&frame, &p).unwrap();
+            seg.cluster.points.iter().filter(|p| p[2] > 0.1).count()
+        };
+        assert_eq!(SegmentParams::katana().outliers.unwrap().min_share, 0.75);
+        assert_eq!(high(0.75), 0);
+        assert!(high(0.25) >= patch_px * 9 / 10, "{} of {patch_px}", high(0.25));
     }
 
     /// A background depth frame that saw the arm (at its push-start pose)

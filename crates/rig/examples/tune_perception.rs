@@ -5,8 +5,9 @@
 //!
 //! Every trial is simulated once and perceived under each setting of the
 //! grid below; per setting and rig it prints the failures, the median
-//! segmentation IoU and the share of trials at IoU ≥ 0.8, the median
-//! final-position error and the share of contacts within ±3 frames, and
+//! segmentation IoU and the share of trials at IoU ≥ 0.8, the object
+//! cloud's purity (median and 5th percentile), the median final-position
+//! error and the share of contacts within ±3 frames, and
 //! writes every row to `<out>/sweep.csv`.
 //!
 //! ```text
@@ -59,7 +60,15 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
             p
         };
         let mut out = vec![("outliers kept".to_string(), seg(None))];
-        for (radius, min_share) in [(0.02, 0.25), (0.03, 0.25), (0.03, 0.10), (0.03, 1.0), (0.05, 0.25)] {
+        for (radius, min_share) in [
+            (0.02, 0.25),
+            (0.03, 0.25),
+            (0.03, 0.10),
+            (0.03, 0.50),
+            (0.03, 0.75),
+            (0.03, 1.0),
+            (0.05, 0.25),
+        ] {
             out.push((
                 format!("outliers r {radius:.2} share {min_share:.2}"),
                 seg(Some(ClusterOutliers { radius, min_share })),
@@ -295,7 +304,7 @@ fn main() {
             }
             let s = summarise(&col);
             println!(
-                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  IoU ≥ 0.8 {:>5.1} %  after-push IoU median {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
+                "{:<8} {:<40} failures {:>3}/{:<3} IoU median {:.3}  IoU ≥ 0.8 {:>5.1} %  after-push IoU median {:.3}  cloud purity median {:.3} p5 {:.3}  final error median {:>5.2} cm  contact ±3 {:>5.1} %",
                 scene.name,
                 name,
                 s.failures,
@@ -303,6 +312,8 @@ fn main() {
                 s.iou_median.unwrap_or(f64::NAN),
                 100.0 * s.iou_at_least_080.unwrap_or(f64::NAN),
                 s.after_iou_median.unwrap_or(f64::NAN),
+                s.purity_median.unwrap_or(f64::NAN),
+                s.purity_p5.unwrap_or(f64::NAN),
                 100.0 * s.final_median.unwrap_or(f64::NAN),
                 100.0 * s.contact_within_3.unwrap_or(f64::NAN),
             );

@@ -8,6 +8,10 @@
 //!
 //! * **IoU** of the pre-push object mask (Alg. 6) with the simulator's
 //!   instance mask of the object in the segmented camera's `before` frame;
+//! * **cloud purity**: the share of the pre-push object cloud's points (the
+//!   range data the 3-D features are computed from) whose pixels are the
+//!   object's in that instance mask — the mask's IoU does not see arm
+//!   points that the cluster took in over the object's own pixels;
 //! * **centroid RMSE** of the tracked trajectory against the true object
 //!   position at each tracked frame's time, and the **final-position
 //!   error** at the last tracked frame;
@@ -90,6 +94,8 @@ pub struct TrialScore {
     pub iou: Option<f64>,
     /// After-push mask IoU (the rigs that segment the `after` frame: KUKA).
     pub after_iou: Option<f64>,
+    /// Share of the pre-push object cloud's points on the object's true pixels.
+    pub cloud_purity: Option<f64>,
     /// Centroid RMSE over the tracked frames (m).
     pub centroid_rmse: Option<f64>,
     /// Position error at the last tracked frame (m).
@@ -138,6 +144,21 @@ pub fn truth_at(g: &GroundTruth, t: f64) -> Option<[f64; 3]> {
 
 fn iou(p: &TrialPerception, trial: &Trial) -> Option<f64> {
     mask_iou(&p.before.mask, &trial.truth.before_masks, &p.camera)
+}
+
+fn cloud_purity(p: &TrialPerception, trial: &Trial) -> Option<f64> {
+    let truth = trial.truth.before_masks.iter().find(|m| m.camera == p.camera)?;
+    let pixels = &p.before.object.pixels;
+    if pixels.is_empty() {
+        return None;
+    }
+    let on = pixels
+        .iter()
+        .filter(|&&[u, v]| {
+            u < truth.width && v < truth.height && truth.data[(v * truth.width + u) as usize] == OBJECT_ID
+        })
+        .count();
+    Some(on as f64 / pixels.len() as f64)
 }
 
 fn after_iou(p: &TrialPerception, trial: &Trial) -> Option<f64> {
@@ -243,6 +264,7 @@ fn score_perceived(
             .unwrap_or_else(|| format!("{:?}", g.outcome)),
         iou: None,
         after_iou: None,
+        cloud_purity: None,
         centroid_rmse: None,
         final_error: None,
         contact_frame: None,
@@ -257,6 +279,7 @@ fn score_perceived(
         Ok(p) => {
             s.iou = iou(&p, trial);
             s.after_iou = after_iou(&p, trial);
+            s.cloud_purity = cloud_purity(&p, trial);
             let errors: Vec<f64> = p
                 .trajectory
                 .points
@@ -304,7 +327,7 @@ pub fn score_all(
 
 /// Header of the per-trial CSV.
 pub const CSV_HEADER: &str =
-    "scene,object,pose,push,seed,video,sensors,outcome,iou,after_iou,centroid_rmse_m,final_error_m,\
+    "scene,object,pose,push,seed,video,sensors,outcome,iou,after_iou,cloud_purity,centroid_rmse_m,final_error_m,\
 contact_frame,true_contact_frame,contact_error_frames,failure,simulate_s,perceive_s\n";
 
 fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
@@ -323,7 +346,7 @@ fn quoted(s: &str) -> String {
 pub fn csv_row(s: &TrialScore) -> String {
     let f = |v: &Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}\n",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}\n",
         s.scene,
         s.object,
         s.pose,
@@ -334,6 +357,7 @@ pub fn csv_row(s: &TrialScore) -> String {
         s.outcome,
         f(&s.iou),
         f(&s.after_iou),
+        f(&s.cloud_purity),
         f(&s.centroid_rmse),
         f(&s.final_error),
         opt(&s.contact_frame),
@@ -360,6 +384,10 @@ pub struct Summary {
     pub iou_p5: Option<f64>,
     /// Median after-push IoU over the trials that have one (KUKA).
     pub after_iou_median: Option<f64>,
+    /// Median cloud purity over perceived trials.
+    pub purity_median: Option<f64>,
+    /// 5th percentile of the cloud purity (the value 95 % of trials reach).
+    pub purity_p5: Option<f64>,
     /// Median centroid RMSE (m).
     pub rmse_median: Option<f64>,
     /// Median final-position error (m).
@@ -385,6 +413,7 @@ fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
 pub fn summarise(rows: &[TrialScore]) -> Summary {
     let mut ious: Vec<f64> = rows.iter().filter_map(|r| r.iou).collect();
     let mut after: Vec<f64> = rows.iter().filter_map(|r| r.after_iou).collect();
+    let mut purity: Vec<f64> = rows.iter().filter_map(|r| r.cloud_purity).collect();
     let mut rmse: Vec<f64> = rows.iter().filter_map(|r| r.centroid_rmse).collect();
     let mut fin: Vec<f64> = rows.iter().filter_map(|r| r.final_error).collect();
     let touched: Vec<&TrialScore> = rows.iter().filter(|r| r.true_contact_frame.is_some()).collect();
@@ -401,6 +430,8 @@ pub fn summarise(rows: &[TrialScore]) -> Summary {
         iou_at_least_080: at_least,
         iou_p5: quantile(&mut ious, 0.05),
         after_iou_median: quantile(&mut after, 0.5),
+        purity_median: quantile(&mut purity, 0.5),
+        purity_p5: quantile(&mut purity, 0.05),
         rmse_median: quantile(&mut rmse, 0.5),
         final_median: quantile(&mut fin, 0.5),
         contact_within_3: (!touched.is_empty()).then(|| within as f64 / touched.len() as f64),
@@ -413,20 +444,22 @@ pub fn summarise(rows: &[TrialScore]) -> Summary {
 }
 
 /// The summary as a Markdown table row: trials, failures, IoU median, IoU ≥
-/// 0.8, after-push IoU median, centroid RMSE median (cm), final error median
-/// (cm), contact ±3.
+/// 0.8, after-push IoU median, cloud purity median (5th percentile),
+/// centroid RMSE median (cm), final error median (cm), contact ±3.
 pub fn summary_row(label: &str, s: &Summary) -> String {
     let pct = |v: Option<f64>| v.map(|x| format!("{:.1} %", 100.0 * x)).unwrap_or_else(|| "–".into());
     let num =
         |v: Option<f64>, scale: f64, d: usize| v.map(|x| format!("{:.*}", d, x * scale)).unwrap_or_else(|| "–".into());
     format!(
-        "| {label} | {} | {} ({}) | {} | {} | {} | {} | {} | {} |",
+        "| {label} | {} | {} ({}) | {} | {} | {} | {} ({}) | {} | {} | {} |",
         s.trials,
         s.failures,
         pct(Some(s.failure_rate)),
         num(s.iou_median, 1.0, 3),
         pct(s.iou_at_least_080),
         num(s.after_iou_median, 1.0, 3),
+        num(s.purity_median, 1.0, 3),
+        num(s.purity_p5, 1.0, 3),
         num(s.rmse_median, 100.0, 2),
         num(s.final_median, 100.0, 2),
         pct(s.contact_within_3),
@@ -434,7 +467,7 @@ pub fn summary_row(label: &str, s: &Summary) -> String {
 }
 
 /// Header of [`summary_row`]'s table.
-pub const SUMMARY_HEADER: &str = "| set | trials | failures | IoU median | IoU ≥ 0.80 | after-push IoU median | centroid RMSE median (cm) | final error median (cm) | contact ±3 frames |\n|---|---|---|---|---|---|---|---|---|";
+pub const SUMMARY_HEADER: &str = "| set | trials | failures | IoU median | IoU ≥ 0.80 | after-push IoU median | cloud purity median (5th pct) | centroid RMSE median (cm) | final error median (cm) | contact ±3 frames |\n|---|---|---|---|---|---|---|---|---|---|";
 
 #[cfg(test)]
 mod tests {
@@ -452,6 +485,7 @@ mod tests {
             outcome: "completed".into(),
             iou,
             after_iou: iou.map(|x| x - 0.1),
+            cloud_purity: iou.map(|x| x + 0.05),
             centroid_rmse: iou.map(|_| 0.01),
             final_error: iou.map(|_| 0.02),
             contact_frame: contact.map(|_| 5),
@@ -476,6 +510,7 @@ mod tests {
         assert_eq!(s.failures, 1);
         assert_eq!(s.iou_median, Some(0.9));
         assert!((s.after_iou_median.unwrap() - 0.8).abs() < 1e-12);
+        assert!((s.purity_median.unwrap() - 0.95).abs() < 1e-12);
         assert!((s.iou_at_least_080.unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.contact_within_3.unwrap() - 1.0 / 3.0).abs() < 1e-12);
         assert!((s.failure_rate - 0.25).abs() < 1e-12);
@@ -486,7 +521,7 @@ mod tests {
         let r = csv_row(&row(None, None, Some(5), true));
         assert_eq!(r.matches(',').count(), CSV_HEADER.matches(',').count() + 1, "{r}");
         assert!(r.contains("\"no contact, frame 3\""), "{r}");
-        assert!(r.contains(",completed,,,,,,5,,"), "{r}");
+        assert!(r.contains(",completed,,,,,,,5,,"), "{r}");
     }
 
     #[test]
