@@ -48,8 +48,8 @@ enum Command {
     /// with masks, clouds and trajectories (Sec. 6.2).
     Perceive(commands::perceive::PerceiveArgs),
     /// Score perception against the simulator's ground truth over a seed
-    /// set: mask IoU, tracking error, contact-frame error and failures, per
-    /// rig, video size and sensor model.
+    /// set: mask IoU, object-cloud purity, tracking error, contact-frame
+    /// error and failures, per rig, video size and sensor model.
     ScorePerception(commands::score::ScoreArgs),
 }
 

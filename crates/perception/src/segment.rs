@@ -18,7 +18,8 @@
 //!    on the pixel grid (neighbours closer than
 //!    [`SegmentParams::link_distance`] in 3-D); regions reaching the image
 //!    border are dropped (see "The arm" below) and so are specks smaller than
-//!    [`SegmentParams::min_region_points`];
+//!    [`SegmentParams::min_region_points`] (KUKA; the Katana rig keeps
+//!    them);
 //! 4. the cluster points are projected into the image through the camera
 //!    (intrinsics and `world_to_camera`) as foreground seeds `S_FI`, the
 //!    table points within [`SegmentParams::background_seed_height`] of P and
@@ -217,7 +218,17 @@ pub struct SegmentParams {
     /// Step 3, with an expected object: which candidates must lie near it.
     /// Default [`ExpectedScope::Everywhere`].
     pub expected_scope: ExpectedScope,
-    /// Step 3: regions with fewer points are dropped as noise. Default 30.
+    /// Step 3: regions with fewer points are dropped as noise (not in
+    /// Alg. 6; 1 keeps every region). KUKA default 30. Katana default 1,
+    /// chosen on the tuning seeds 0–9 (80 trials, realistic sensors) from
+    /// 30, 10, 5 and 1: IoU ≥ 0.80 in 92.5, 93.8, 95.0 and 100 % of trials
+    /// (final error median 1.05, 0.89, 0.85, 0.81 cm). Block-matched
+    /// stereo finds only specks of depth on a textureless face (the
+    /// book's plain cover panels); dropped as noise they left the panel
+    /// without a foreground seed and the cut gave it to the table (IoU
+    /// 0.68–0.72), while the mean shift and the cluster-outlier step
+    /// ([`SegmentParams::outliers`]) drop the specks that are not on the
+    /// object (crate README).
     pub min_region_points: usize,
     /// Step 3: mean shift; the bandwidth θ is "relatively large" so that an
     /// object is one cluster. Default flat kernel, θ = 0.15 m.
@@ -305,7 +316,7 @@ impl SegmentParams {
             border_margin: Some(2),
             expected_radius: 0.006,
             expected_scope: ExpectedScope::Everywhere,
-            min_region_points: 30,
+            min_region_points: 1,
             mean_shift: MeanShiftParams {
                 bandwidth: 0.15,
                 ..Default::default()
@@ -349,6 +360,7 @@ impl SegmentParams {
             background_depth: None,
             background_seed_height: 0.005,
             link_neighbourhood: 2,
+            min_region_points: 30,
             workspace: Some(Workspace {
                 min: [0.16, -0.56],
                 max: [1.08, 0.56],

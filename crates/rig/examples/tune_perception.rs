@@ -13,7 +13,7 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma|background-term] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma|background-term|min-region] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
@@ -73,6 +73,19 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
                 format!("outliers r {radius:.2} share {min_share:.2}"),
                 seg(Some(ClusterOutliers { radius, min_share })),
             ));
+        }
+        return out;
+    }
+    if which == "min-region" {
+        // Both rigs' smallest candidate region (step 3a): Alg. 6's speck
+        // removal at 30 points (default) and below, which keeps the sparse
+        // depth a block matcher finds on a textureless face.
+        let mut out = Vec::new();
+        for n in [30usize, 10, 5, 1] {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.min_region_points = n;
+            p.kuka_segmentation.min_region_points = n;
+            out.push((format!("regions of ≥ {n} points"), p));
         }
         return out;
     }
