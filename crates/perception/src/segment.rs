@@ -218,8 +218,8 @@ pub struct SegmentParams {
     /// Step 3, with an expected object: which candidates must lie near it.
     /// Default [`ExpectedScope::Everywhere`].
     pub expected_scope: ExpectedScope,
-    /// Step 3: regions with fewer points are dropped as noise (not in
-    /// Alg. 6; 1 keeps every region). KUKA default 30. Katana default 1,
+    /// Step 3: regions with fewer points are dropped as noise (1 keeps
+    /// every region). KUKA default 30. Katana default 1,
     /// chosen on the tuning seeds 0–9 (80 trials, realistic sensors) from
     /// 30, 10, 5 and 1: IoU ≥ 0.80 in 92.5, 93.8, 95.0 and 100 % of trials
     /// (final error median 1.05, 0.89, 0.85, 0.81 cm). Block-matched
@@ -1202,7 +1202,8 @@ mod tests {
         };
         assert_eq!(SegmentParams::katana().outliers.unwrap().min_share, 0.75);
         assert_eq!(high(0.75), 0);
-        assert!(high(0.25) >= patch_px * 9 / 10, "{} of {patch_px}", high(0.25));
+        let kept = high(0.25);
+        assert!(kept >= patch_px * 9 / 10, "{kept} of {patch_px}");
     }
 
     /// A background depth frame that saw the arm (at its push-start pose)
