@@ -91,11 +91,20 @@ impl Distortion {
     }
 }
 
-/// For every ideal pixel (row major), where to read it in the recorded image.
+/// For every ideal pixel (row major), where to read it in the recorded image,
+/// and its bilinear taps there (made once, used for every image of the camera).
 struct Remap {
     width: u32,
     height: u32,
     src: Vec<(f32, f32)>,
+    taps: Vec<Option<Taps>>,
+}
+
+/// The four recorded pixels around a source position and their bilinear weights.
+#[derive(Clone, Copy)]
+struct Taps {
+    idx: [u32; 4],
+    wt: [f32; 4],
 }
 
 impl Remap {
@@ -107,37 +116,27 @@ impl Remap {
                 src.push((x as f32, y as f32));
             }
         }
+        let taps = src.iter().map(|&(x, y)| taps(k.width, k.height, x, y)).collect();
         Remap {
             width: k.width,
             height: k.height,
             src,
+            taps,
         }
-    }
-
-    /// Bilinear weights of source position `(x, y)`, `None` outside the image.
-    fn taps(&self, x: f32, y: f32) -> Option<([usize; 4], [f32; 4])> {
-        let (w, h) = (self.width as i64, self.height as i64);
-        if !(x >= 0.0 && y >= 0.0 && x <= (w - 1) as f32 && y <= (h - 1) as f32) {
-            return None;
-        }
-        let (x0, y0) = (x.floor() as i64, y.floor() as i64);
-        let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
-        let (tx, ty) = (x - x0 as f32, y - y0 as f32);
-        let i = |xx: i64, yy: i64| (yy * w + xx) as usize;
-        Some((
-            [i(x0, y0), i(x1, y0), i(x0, y1), i(x1, y1)],
-            [(1.0 - tx) * (1.0 - ty), tx * (1.0 - ty), (1.0 - tx) * ty, tx * ty],
-        ))
     }
 
     fn channels(&self, data: &[u8], ch: usize) -> Vec<u8> {
-        let mut out = vec![0u8; self.src.len() * ch];
-        for (o, &(x, y)) in self.src.iter().enumerate() {
-            if let Some((idx, wt)) = self.taps(x, y) {
-                for c in 0..ch {
-                    let v: f32 = (0..4).map(|k| wt[k] * data[idx[k] * ch + c] as f32).sum();
-                    out[o * ch + c] = (v + 0.5).clamp(0.0, 255.0) as u8;
-                }
+        let mut out = vec![0u8; self.taps.len() * ch];
+        for (o, t) in out.chunks_exact_mut(ch).zip(&self.taps) {
+            let Some(Taps { idx, wt }) = t else { continue };
+            let idx = idx.map(|i| i as usize * ch);
+            for (c, o) in o.iter_mut().enumerate() {
+                // Summed in the order of the taps.
+                let v = wt[0] * f32::from(data[idx[0] + c])
+                    + wt[1] * f32::from(data[idx[1] + c])
+                    + wt[2] * f32::from(data[idx[2] + c])
+                    + wt[3] * f32::from(data[idx[3] + c]);
+                *o = (v + 0.5).clamp(0.0, 255.0) as u8;
             }
         }
         out
@@ -171,6 +170,23 @@ impl Remap {
             data,
         }
     }
+}
+
+/// Bilinear taps of source position `(x, y)` in a `w`×`h` image, `None`
+/// outside it.
+fn taps(w: u32, h: u32, x: f32, y: f32) -> Option<Taps> {
+    let (w, h) = (i64::from(w), i64::from(h));
+    if !(x >= 0.0 && y >= 0.0 && x <= (w - 1) as f32 && y <= (h - 1) as f32) {
+        return None;
+    }
+    let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (tx, ty) = (x - x0 as f32, y - y0 as f32);
+    let i = |xx: i64, yy: i64| (yy * w + xx) as u32;
+    Some(Taps {
+        idx: [i(x0, y0), i(x1, y0), i(x0, y1), i(x1, y1)],
+        wt: [(1.0 - tx) * (1.0 - ty), tx * (1.0 - ty), (1.0 - tx) * ty, tx * ty],
+    })
 }
 
 /// Remaps the images of a still to the ideal pinhole camera with the same
@@ -229,7 +245,7 @@ pub fn field_of_view(camera: &Camera) -> Option<BinaryMask> {
     Some(BinaryMask {
         width: map.width,
         height: map.height,
-        data: map.src.iter().map(|&(x, y)| map.taps(x, y).is_some()).collect(),
+        data: map.taps.iter().map(Option::is_some).collect(),
     })
 }
 

@@ -161,11 +161,11 @@ const BACKGROUND: u64 = 3 << 40;
 /// With realistic sensors the background is lit by `[lighting.background]`
 /// (it was recorded earlier than the trial, under another light).
 pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
-    background_with(scene, req)
+    background_with(scene, req, LayerCache::shared())
 }
 
-fn background_with(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
-    let mut layers = StaticLayers::new(trial_lighting(scene).for_background());
+fn background_with(scene: &Scene, req: &TrialRequest, cache: &LayerCache) -> Result<Vec<Frames>> {
+    let mut layers = StaticLayers::new(trial_lighting(scene).for_background(), cache);
     let layers = &mut layers;
     let p = prepare(scene, req)?;
     let (mut rig, _) = build_rig(scene, &p, false)?;
@@ -179,26 +179,149 @@ fn background_with(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames>> {
     Ok(capture_stills(&rig, scene, &still_cameras(scene), t, req.seed, BACKGROUND, layers).0)
 }
 
-/// Renders of the scene's static items (table and rails) per camera, made
-/// once and reused for every image of a trial: each image then casts rays
-/// only where the arm and the object project ([`RenderScene::render_over`]).
-pub(crate) struct StaticLayers {
-    lighting: Lighting,
-    layers: std::collections::HashMap<LayerKey, RenderBuffers>,
-    /// The IR albedo of each layer, made when a realistic Kinect first needs it.
-    albedo: std::collections::HashMap<LayerKey, Vec<f32>>,
+/// Renders of the scene's static items (table and rails) per camera and
+/// lighting, and their IR albedo, kept for reuse by every image of every
+/// trial that sees the same static layer: each image then casts rays only
+/// where the arm and the object project ([`RenderScene::render_over`]).
+///
+/// A layer is found by everything its render reads — the camera (name,
+/// intrinsics, pose, sensor, distortion, noise and blur settings), the
+/// lighting, whether it has colour, and each static item's role, pose,
+/// material and shape — so a layer is only ever reused where rendering it
+/// again would give the same bytes, and the trials' images do not depend
+/// on what the cache holds. [`run_trial`] and the other captures use
+/// [`LayerCache::shared`], one per process; the oldest layers are dropped
+/// past its capacity.
+pub struct LayerCache {
+    capacity: usize,
+    layers: std::sync::Mutex<Fifo<RenderBuffers>>,
+    albedo: std::sync::Mutex<Fifo<Vec<f32>>>,
 }
 
-/// A static layer's camera name, size and whether it has colour.
-type LayerKey = (String, u32, u32, bool);
+/// Entries in insertion order, the oldest dropped past a capacity.
+struct Fifo<T> {
+    map: std::collections::HashMap<String, std::sync::Arc<T>>,
+    order: std::collections::VecDeque<String>,
+}
 
-impl StaticLayers {
-    /// No layers yet; every render is lit by `lighting`.
-    pub(crate) fn new(lighting: Lighting) -> Self {
+impl<T> Fifo<T> {
+    fn new() -> Self {
+        Fifo {
+            map: Default::default(),
+            order: Default::default(),
+        }
+    }
+
+    fn insert(&mut self, key: String, value: std::sync::Arc<T>, capacity: usize) -> std::sync::Arc<T> {
+        // Two trials that made the same layer at once made the same bytes:
+        // the first one stored is kept.
+        if let Some(v) = self.map.get(&key) {
+            return v.clone();
+        }
+        self.order.push_back(key.clone());
+        self.map.insert(key, value.clone());
+        while self.order.len() > capacity.max(1) {
+            if let Some(old) = self.order.pop_front() {
+                self.map.remove(&old);
+            }
+        }
+        value
+    }
+}
+
+impl LayerCache {
+    /// Layers kept by [`LayerCache::shared`]: a campaign's cameras under the
+    /// trial and the background lighting with room to spare (a 640×480
+    /// colour layer takes about 3.4 MB).
+    pub const SHARED_CAPACITY: usize = 32;
+
+    /// An empty cache that keeps at most `capacity` layers (and as many IR
+    /// albedo images).
+    pub fn new(capacity: usize) -> Self {
+        LayerCache {
+            capacity,
+            layers: std::sync::Mutex::new(Fifo::new()),
+            albedo: std::sync::Mutex::new(Fifo::new()),
+        }
+    }
+
+    /// The process's cache, used by [`run_trial`], [`render_pre_push`] and
+    /// [`render_background`].
+    pub fn shared() -> &'static LayerCache {
+        static SHARED: std::sync::OnceLock<LayerCache> = std::sync::OnceLock::new();
+        SHARED.get_or_init(|| LayerCache::new(LayerCache::SHARED_CAPACITY))
+    }
+
+    /// The number of layers held.
+    pub fn len(&self) -> usize {
+        lock(&self.layers).map.len()
+    }
+
+    /// Whether no layer is held.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn get_or_make<T>(
+        fifo: &std::sync::Mutex<Fifo<T>>,
+        capacity: usize,
+        key: String,
+        make: impl FnOnce() -> T,
+    ) -> std::sync::Arc<T> {
+        if let Some(v) = lock(fifo).map.get(&key) {
+            return v.clone();
+        }
+        // Made outside the lock, so that trials running side by side do not
+        // wait for each other's layers.
+        let v = std::sync::Arc::new(make());
+        lock(fifo).insert(key, v, capacity)
+    }
+}
+
+/// The lock's data, also after a panic elsewhere (entries are only ever
+/// inserted whole).
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Everything the render of the static items of `rs` reads about them:
+/// role, pose, material and shape. `None` if a static item has a shape
+/// whose parameters are not listed here (its layer is then made per
+/// [`StaticLayers`], not shared).
+fn static_fingerprint(rs: &RenderScene) -> Option<String> {
+    use rapier3d::prelude::TypedShape;
+    use std::fmt::Write;
+    let mut s = String::new();
+    for it in rs.items.iter().filter(|i| i.role.is_static()) {
+        let shape = match it.shape.as_typed_shape() {
+            TypedShape::Cuboid(c) => format!("cuboid {:?}", c.half_extents),
+            TypedShape::Cylinder(c) => format!("cylinder {:?} {:?}", c.half_height, c.radius),
+            TypedShape::Ball(b) => format!("ball {:?}", b.radius),
+            _ => return None,
+        };
+        let _ = write!(s, "{:?} {:?} {:?} {shape};", it.role, it.pose, it.material);
+    }
+    Some(s)
+}
+
+/// The static layers of one capture: its lighting, and where its layers
+/// are kept (a [`LayerCache`], or its own map where a layer cannot be
+/// shared).
+pub(crate) struct StaticLayers<'c> {
+    lighting: Lighting,
+    cache: &'c LayerCache,
+    own: std::collections::HashMap<String, std::sync::Arc<RenderBuffers>>,
+    own_albedo: std::collections::HashMap<String, std::sync::Arc<Vec<f32>>>,
+}
+
+impl<'c> StaticLayers<'c> {
+    /// Every render is lit by `lighting`; layers are kept in `cache`.
+    pub(crate) fn new(lighting: Lighting, cache: &'c LayerCache) -> Self {
         StaticLayers {
             lighting,
-            layers: Default::default(),
-            albedo: Default::default(),
+            cache,
+            own: Default::default(),
+            own_albedo: Default::default(),
         }
     }
 
@@ -219,37 +342,63 @@ impl StaticLayers {
         rs
     }
 
+    /// The key of `cam`'s layer (with colour if `colour`) and whether it
+    /// may be shared.
+    fn key(&self, rig: &Rig, cam: &Camera, colour: bool) -> (String, bool) {
+        let rs = RenderScene::from_rig(rig, &self.lighting);
+        let items = static_fingerprint(&rs);
+        let shared = items.is_some();
+        let key = format!("{cam:?}|{:?}|{colour}|{}", self.lighting, items.unwrap_or_default());
+        (key, shared)
+    }
+
+    /// The static layer of `cam`, made on first use.
+    fn layer(&mut self, rig: &Rig, cam: &Camera, colour: bool) -> std::sync::Arc<RenderBuffers> {
+        let (key, shared) = self.key(rig, cam, colour);
+        let lighting = &self.lighting;
+        let make = || {
+            let mut rs = RenderScene::from_rig(rig, lighting);
+            rs.retain(|r| r.is_static());
+            rs.render(cam, colour)
+        };
+        if shared {
+            LayerCache::get_or_make(&self.cache.layers, self.cache.capacity, key, make)
+        } else {
+            self.own
+                .entry(key)
+                .or_insert_with(|| std::sync::Arc::new(make()))
+                .clone()
+        }
+    }
+
     /// The IR albedo ([`crate::kinect::ir_albedo`]) of `b`, a colour render
     /// of `cam` over its static layer: the layer's pixels that show through
     /// take the layer's albedo, made once
     /// ([`crate::kinect::ir_albedo_over`]; the same values).
     pub(crate) fn ir_albedo(&mut self, rig: &Rig, lighting: &Lighting, cam: &Camera, b: &RenderBuffers) -> Vec<f32> {
-        let k = &cam.intrinsics;
-        let key = (cam.name.clone(), k.width, k.height, true);
         let full = RenderScene::from_rig(rig, lighting);
-        let Some(base) = self.layers.get(&key) else {
-            return crate::kinect::ir_albedo(&full, cam, b);
-        };
-        let base_albedo = self.albedo.entry(key).or_insert_with(|| {
+        let base = self.layer(rig, cam, true);
+        let (key, shared) = self.key(rig, cam, true);
+        let key = format!("{key}|albedo {lighting:?}");
+        let make = || {
             let mut rs = RenderScene::from_rig(rig, lighting);
             rs.retain(|r| r.is_static());
-            crate::kinect::ir_albedo(&rs, cam, base)
-        });
-        crate::kinect::ir_albedo_over(&full, cam, b, base, base_albedo)
+            crate::kinect::ir_albedo(&rs, cam, &base)
+        };
+        let base_albedo = if shared {
+            LayerCache::get_or_make(&self.cache.albedo, self.cache.capacity, key, make)
+        } else {
+            self.own_albedo
+                .entry(key)
+                .or_insert_with(|| std::sync::Arc::new(make()))
+                .clone()
+        };
+        crate::kinect::ir_albedo_over(&full, cam, b, &base, &base_albedo)
     }
 
     fn render_scene(&mut self, rig: &Rig, moving: &RenderScene, cam: &Camera, colour: bool) -> RenderBuffers {
-        let k = &cam.intrinsics;
-        let lighting = &self.lighting;
-        let base = self
-            .layers
-            .entry((cam.name.clone(), k.width, k.height, colour))
-            .or_insert_with(|| {
-                let mut rs = RenderScene::from_rig(rig, lighting);
-                rs.retain(|r| r.is_static());
-                rs.render(cam, colour)
-            });
-        moving.render_over(cam, colour, base)
+        let base = self.layer(rig, cam, colour);
+        moving.render_over(cam, colour, &base)
     }
 
     /// A video frame: [`Self::render`], averaged over the camera's motion
@@ -289,7 +438,7 @@ fn capture_stills(
     t: f32,
     seed: u64,
     base: u64,
-    layers: &mut StaticLayers,
+    layers: &mut StaticLayers<'_>,
 ) -> (Vec<Frames>, Vec<InstanceMask>) {
     let mut frames = Vec::new();
     let mut masks = Vec::new();
@@ -318,7 +467,7 @@ fn ir_albedo_for(
     scene: &Scene,
     cam: &Camera,
     b: &RenderBuffers,
-    layers: &mut StaticLayers,
+    layers: &mut StaticLayers<'_>,
 ) -> Option<Vec<f32>> {
     (scene.sensors == Sensors::Realistic && matches!(cam.sensor, SensorModel::Rgbd { .. }))
         .then(|| layers.ir_albedo(rig, &scene.lighting, cam, b))
@@ -342,7 +491,7 @@ pub fn render_pre_push(scene: &Scene, req: &TrialRequest) -> Result<PrePush> {
         t,
         req.seed,
         BEFORE,
-        &mut StaticLayers::new(trial_lighting(scene)),
+        &mut StaticLayers::new(trial_lighting(scene), LayerCache::shared()),
     );
     let pose = rig.object_pose().unwrap_or(rapier3d::prelude::Pose::IDENTITY);
     let q = pose.rotation;
@@ -363,22 +512,28 @@ pub fn render_pre_push(scene: &Scene, req: &TrialRequest) -> Result<PrePush> {
 /// depth after. The trial's [`crate::trial::Outcome`] says whether the object
 /// was touched and stayed on the table.
 pub fn run_trial(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions) -> Result<Trial> {
+    run_trial_with(scene, req, opts, LayerCache::shared())
+}
+
+/// [`run_trial`], keeping its static layers in `cache` (the images are the
+/// same whatever the cache holds).
+pub fn run_trial_with(scene: &Scene, req: &TrialRequest, opts: &CaptureOptions, cache: &LayerCache) -> Result<Trial> {
     let stills = still_cameras(scene);
     let mut video_cam = Camera::from_spec(&scene.cameras[scene.video_camera]).for_sensors(scene.sensors);
     if let Some((w, h)) = opts.video_size {
         video_cam = video_cam.scaled(w.max(1), h.max(1));
     }
     let video_has_depth = !matches!(video_cam.sensor, SensorModel::Colour | SensorModel::Stereo { .. });
-    let mut layers = StaticLayers::new(trial_lighting(scene));
+    let mut layers = StaticLayers::new(trial_lighting(scene), cache);
     let background = if opts.background {
-        background_with(scene, req)?
+        background_with(scene, req, cache)?
     } else {
         Vec::new()
     };
     let mut before = (Vec::new(), Vec::new());
     let mut video = Vec::new();
     let mut video_masks = Vec::new();
-    let mut video_layers = StaticLayers::new(trial_lighting(scene));
+    let mut video_layers = StaticLayers::new(trial_lighting(scene), cache);
     let (ground, rig) = simulate(
         scene,
         req,
@@ -672,13 +827,18 @@ mod realistic_reference {
     /// after: full-resolution stereo or Kinect depth, noisy images) and the
     /// 160×120 video.
     pub(crate) fn realistic_trial_hashes(scene: &str, object: &str) -> [u64; 2] {
+        trial_hashes_with(scene, object, 2, LayerCache::shared())
+    }
+
+    /// [`realistic_trial_hashes`] of seed `seed`, the layers kept in `cache`.
+    fn trial_hashes_with(scene: &str, object: &str, seed: u64, cache: &LayerCache) -> [u64; 2] {
         let mut s = Scene::load(scene_path(scene)).unwrap();
         s.sensors = crate::scene::Sensors::Realistic;
         let req = TrialRequest {
             object: object.into(),
             pose: None,
             push: None,
-            seed: 2,
+            seed,
         };
         let opts = CaptureOptions {
             video: true,
@@ -686,7 +846,7 @@ mod realistic_reference {
             depth_before_after: true,
             background: true,
         };
-        let t = run_trial(&s, &req, &opts).unwrap();
+        let t = run_trial_with(&s, &req, &opts, cache).unwrap();
         let stills: Vec<&Frames> = t
             .sensors
             .background
@@ -712,6 +872,21 @@ mod realistic_reference {
             .collect();
         assert_eq!(got, REALISTIC_REFERENCE.to_vec(), "hashes as {got:x?}");
     }
+
+    /// Static layers made by another trial (another object, seed and
+    /// push) are reused, and the trial's bytes are those of the reference.
+    #[test]
+    fn layers_kept_from_another_trial_give_the_same_bytes() {
+        let cache = LayerCache::new(LayerCache::SHARED_CAPACITY);
+        trial_hashes_with("katana", "tennis_ball_tube", 7, &cache);
+        let made = cache.len();
+        // The colour camera, both Bumblebee images, the video, under the
+        // trial's and the background's lighting.
+        assert!(made >= 4, "{made} layers");
+        let (scene, object, want) = REALISTIC_REFERENCE[0];
+        assert_eq!(trial_hashes_with(scene, object, 2, &cache), want);
+        assert_eq!(cache.len(), made, "the second trial made no layer of its own");
+    }
 }
 
 #[cfg(test)]
@@ -719,6 +894,24 @@ const REALISTIC_REFERENCE: [(&str, &str, [u64; 2]); 2] = [
     ("katana", "pepsi_can", [0x6976_670d_778b_2dd4, 0xf7f8_dcba_cdad_b1fd]),
     ("kuka", "coffee_box", [0xffa2_4645_37f5_e0ab, 0xf493_6d54_cfe2_c41a]),
 ];
+
+#[cfg(test)]
+mod layer_cache {
+    use super::*;
+
+    #[test]
+    fn the_oldest_entries_go_past_the_capacity_and_the_first_stored_stays() {
+        let mut f = Fifo::new();
+        let a = std::sync::Arc::new(1);
+        assert_eq!(*f.insert("a".into(), a, 2), 1);
+        // The same key again keeps what was stored first.
+        assert_eq!(*f.insert("a".into(), std::sync::Arc::new(9), 2), 1);
+        f.insert("b".into(), std::sync::Arc::new(2), 2);
+        f.insert("c".into(), std::sync::Arc::new(3), 2);
+        assert_eq!(f.map.len(), 2);
+        assert!(!f.map.contains_key("a") && f.map.contains_key("b") && f.map.contains_key("c"));
+    }
+}
 
 #[cfg(test)]
 mod ideal_reference {
