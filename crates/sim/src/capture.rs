@@ -802,7 +802,10 @@ mod tests {
         // checked them against the renderer before the realistic models were
         // added (commit a9bf2a0); the cited-physics merge (e82eb17) moved the
         // objects, so they were made again there, and they now pin the ideal
-        // sensors against any later drift.
+        // sensors against any later drift. Made again when the renderer's
+        // convex hull stopped dropping points (2026-12-24: rail and arm
+        // pixels had gone missing where an item's projected box lost a
+        // corner).
         let got: Vec<(&str, &str, u64)> = IDEAL_REFERENCE
             .iter()
             .map(|&(scene, object, _)| (scene, object, super::ideal_reference::ideal_trial_hash(scene, object)))
@@ -863,7 +866,8 @@ mod realistic_reference {
     /// as the implementation the hashes were taken from (before the models'
     /// speed-ups): any change of their output must be deliberate. The Katana
     /// stills were re-taken when the block matcher got its x-Sobel prefilter
-    /// and uniqueness 0.10 (2026-12-23).
+    /// and uniqueness 0.10 (2026-12-23), and all of them when the renderer's
+    /// convex hull stopped dropping points (2026-12-24).
     #[test]
     fn realistic_sensors_are_bit_identical_to_the_reference_renders() {
         let got: Vec<(&str, &str, [u64; 2])> = REALISTIC_REFERENCE
@@ -891,8 +895,8 @@ mod realistic_reference {
 
 #[cfg(test)]
 const REALISTIC_REFERENCE: [(&str, &str, [u64; 2]); 2] = [
-    ("katana", "pepsi_can", [0x6976_670d_778b_2dd4, 0xf7f8_dcba_cdad_b1fd]),
-    ("kuka", "coffee_box", [0xffa2_4645_37f5_e0ab, 0xf493_6d54_cfe2_c41a]),
+    ("katana", "pepsi_can", [0x0f15_1c5c_d6a8_a65f, 0x6a63_eb18_bb40_6f67]),
+    ("kuka", "coffee_box", [0x47b4_5295_dba6_4195, 0x72e1_fdd4_f7a2_fb66]),
 ];
 
 #[cfg(test)]
@@ -973,6 +977,6 @@ mod ideal_reference {
 
 #[cfg(test)]
 const IDEAL_REFERENCE: [(&str, &str, u64); 2] = [
-    ("katana", "pepsi_can", 0x91c8_7135_341c_9f74),
-    ("kuka", "coffee_box", 0xffc3_ad9e_d374_6884),
+    ("katana", "pepsi_can", 0x39c0_a35a_7e29_78eb),
+    ("kuka", "coffee_box", 0x13df_75cc_bb0b_dcc9),
 ];

@@ -272,7 +272,7 @@ impl RenderScene {
                         None => {
                             return Cull {
                                 hull: None,
-                                rows: (0, h as i32 - 1),
+                                rows: (i32::MIN, i32::MAX),
                                 dmin,
                             }
                         }
@@ -582,12 +582,23 @@ fn convex_hull(mut pts: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
         return pts;
     }
     let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    // Andrew's monotone chain: the lower chain, then the upper one, which
+    // never pops a point of the lower chain.
+    let mut lower = 0;
     let mut hull: Vec<(f32, f32)> = Vec::with_capacity(2 * pts.len());
-    for &p in pts.iter().chain(pts.iter().rev().skip(1)) {
-        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+    for (pass, &p) in pts
+        .iter()
+        .map(|p| (0, p))
+        .chain(pts.iter().rev().skip(1).map(|p| (1, p)))
+    {
+        let floor = if pass == 0 { 2 } else { lower + 1 };
+        while hull.len() >= floor && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
             hull.pop();
         }
         hull.push(p);
+        if pass == 0 {
+            lower = hull.len();
+        }
     }
     hull.pop();
     hull
@@ -841,6 +852,77 @@ mod tests {
     use super::*;
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
+
+    #[test]
+    fn the_convex_hull_holds_every_point_and_turns_one_way() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+        for n in [3, 4, 8, 16] {
+            for _ in 0..500 {
+                let pts: Vec<(f32, f32)> = (0..n)
+                    .map(|_| (rng.random_range(0.0..100.0f32), rng.random_range(0.0..100.0f32)))
+                    .collect();
+                let hull = convex_hull(pts.clone());
+                assert!(hull.len() >= 3 && hull.iter().all(|h| pts.contains(h)), "{pts:?}");
+                for i in 0..hull.len() {
+                    let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+                    for &q in &pts {
+                        assert!(cross(a, b, q) >= -1e-3, "{q:?} outside the hull {hull:?} of {pts:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// Every pixel of a render shows what a ray cast against every item,
+    /// without the culling by projected hulls, finds first.
+    #[test]
+    fn culling_by_projected_hulls_drops_no_hit() {
+        use crate::scene::Sensors;
+        for sensors in [Sensors::Ideal, Sensors::Realistic] {
+            for (scene, object) in [("katana", "pepsi_can"), ("kuka", "coffee_box")] {
+                let s = Scene::load(scene_path(scene)).unwrap();
+                let mut rig = Rig::new(&s).unwrap();
+                let o = s.object(object).unwrap();
+                let pose = s.pose(&s.default_pose).unwrap();
+                rig.place_object(&s, o, pose, 0.0, crate::physics::Jittered::draw(&s, o, 0));
+                let rs = RenderScene::from_rig(&rig, &s.lighting.for_sensors(sensors));
+                for spec in &s.cameras {
+                    let cam = Camera::from_spec(spec).for_sensors(sensors).scaled(160, 120);
+                    let got = rs.render(&cam, false);
+                    let k = cam.intrinsics;
+                    let r = cam.camera_to_world.rotation;
+                    let map = cam.ideal_pixel_map();
+                    let mut missed = 0;
+                    for v in 0..k.height as usize {
+                        for u in 0..k.width as usize {
+                            let (ui, vi) = map
+                                .as_ref()
+                                .map_or((u as f32, v as f32), |m| m[v * k.width as usize + u]);
+                            let dir = (r * Vector::new((ui - k.cx) / k.fx, (vi - k.cy) / k.fy, 1.0)).normalize();
+                            let ray = Ray::new(cam.eye(), dir);
+                            let mut best = (f32::MAX, 0u8);
+                            for it in &rs.items {
+                                let local = ray.transform_by(&it.pose.inverse());
+                                let t = match it.shape.as_typed_shape() {
+                                    TypedShape::Cylinder(c) => {
+                                        ray_cylinder(&local, c.half_height, c.radius, best.0).map(|h| h.0)
+                                    }
+                                    _ => it.shape.cast_local_ray(&local, best.0, true),
+                                };
+                                if let Some(t) = t.filter(|&t| t < best.0) {
+                                    best = (t, instance_id(it.role));
+                                }
+                            }
+                            missed += usize::from(got.instance[v * k.width as usize + u] != best.1);
+                        }
+                    }
+                    assert_eq!(missed, 0, "{scene} {}, {sensors:?}: {missed} pixels", cam.name);
+                }
+            }
+        }
+    }
 
     #[test]
     fn rendering_over_a_static_layer_equals_rendering_everything() {

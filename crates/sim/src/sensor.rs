@@ -476,10 +476,12 @@ mod ideal_fingerprint {
 
     /// The pre-push depth (and stereo intensity) under `sensors = "ideal"`
     /// is bit for bit what it was before the realistic models existed: the
-    /// fingerprints were recorded with commit a9bf2a0's code and scenes.
+    /// fingerprints were recorded with commit a9bf2a0's code and scenes;
+    /// the KUKA one again when the renderer's convex hull stopped dropping
+    /// points (2026-12-24: rail pixels had been missing from its frames).
     #[test]
     fn ideal_sensors_are_bit_identical_to_before() {
         assert_eq!(fingerprint("katana", "tennis_ball_tube"), 0x4ff4_3ef8_8330_e8e0);
-        assert_eq!(fingerprint("kuka", "coffee_box"), 0xe74a_f6a7_a2e7_da3f);
+        assert_eq!(fingerprint("kuka", "coffee_box"), 0x4d23_59d5_6857_d7c9);
     }
 }
