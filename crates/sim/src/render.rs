@@ -188,7 +188,7 @@ impl RenderScene {
 
     /// Whether the ray from `p` towards the light hits any item (or
     /// occluder) whose axis-aligned box `boxes` it crosses.
-    fn in_shadow(&self, p: Vector, boxes: &[(usize, [f32; 3], [f32; 3])]) -> bool {
+    fn in_shadow<'b>(&self, p: Vector, boxes: impl IntoIterator<Item = &'b (usize, [f32; 3], [f32; 3])>) -> bool {
         let ray = Ray::new(p, self.light);
         for &(k, mn, mx) in boxes {
             if !ray_hits_box(p, self.light, mn, mx) {
@@ -334,6 +334,63 @@ impl RenderScene {
             Some((mn, mx))
         });
         let over_union = over_union.map(|(mn, mx)| (mn.map(|c| c - 1e-3), mx.map(|c| c + 1e-3)));
+        // Where in the image each of them can shadow the static layer: the
+        // hull of its box swept away from the light as far as the layer's
+        // points reach along it ([`shadow_reach`]), one pixel of margin as
+        // for the camera rays. A static pixel outside every hull is lit; the
+        // others are tested against the items whose hull they are in.
+        let shadow_culls: Vec<Cull> = match (base, over_boxes.is_empty()) {
+            (Some(b), false) => {
+                let low = shadow_reach(b, camera, ideal_map.as_deref(), self.light);
+                over_boxes
+                    .iter()
+                    .map(|&(_, mn, mx)| {
+                        let corners: Vec<Vector> = (0..8)
+                            .map(|k| {
+                                Vector::new(
+                                    if k & 1 == 0 { mn[0] } else { mx[0] },
+                                    if k & 2 == 0 { mn[1] } else { mx[1] },
+                                    if k & 4 == 0 { mn[2] } else { mx[2] },
+                                )
+                            })
+                            .collect();
+                        let everywhere = Cull {
+                            hull: None,
+                            rows: (i32::MIN, i32::MAX),
+                            dmin: 0.0,
+                        };
+                        let Some(low) = low.filter(|_| !tests::no_shadow_culling()) else {
+                            return everywhere;
+                        };
+                        let top = corners.iter().map(|q| q.dot(self.light)).fold(f32::MIN, f32::max);
+                        let t_max = top - low + 1e-2 + 1e-3 * (top.abs() + low.abs());
+                        if t_max <= 0.0 {
+                            // Every static point lies beyond the box, seen from the light.
+                            return Cull {
+                                hull: Some(Vec::new()),
+                                rows: (1, 0),
+                                dmin: 0.0,
+                            };
+                        }
+                        let mut pts = Vec::with_capacity(16);
+                        for q in corners.iter().flat_map(|&q| [q, q - self.light * t_max]) {
+                            match camera.project_ideal(q) {
+                                Some((u, v, _)) => pts.push((u, v)),
+                                None => return everywhere,
+                            }
+                        }
+                        let v0 = pts.iter().map(|p| p.1).fold(f32::MAX, f32::min);
+                        let v1 = pts.iter().map(|p| p.1).fold(f32::MIN, f32::max);
+                        Cull {
+                            hull: Some(convex_hull(pts)),
+                            rows: (v0.floor() as i32 - 1, v1.ceil() as i32 + 1),
+                            dmin: 0.0,
+                        }
+                    })
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
         let render_row =
             |v: usize, drow: &mut [f32], irow: &mut [u8], mut crow: Option<&mut [u8]>, mut srow: Option<&mut [u8]>| {
                 // Candidates of this row with their pixel interval, nearest first.
@@ -363,6 +420,28 @@ impl RenderScene {
                             Some(hull) => hull_band_interval(hull, vlo, vhi)?,
                         };
                         Some((i, u0 - 1.0, u1 + 1.0, c.dmin))
+                    })
+                    .collect();
+                // The moving items that may shadow this row's static pixels,
+                // with their pixel interval.
+                let shadow_cands: Vec<(usize, f32, f32)> = shadow_culls
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, c)| {
+                        if row_map.is_none() {
+                            if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
+                                return None;
+                            }
+                        } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
+                            return None;
+                        }
+                        let (u0, u1) = match &c.hull {
+                            None => (f32::MIN, f32::MAX),
+                            Some(hull) if hull.is_empty() => return None,
+                            Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
+                            Some(hull) => hull_band_interval(hull, vlo, vhi)?,
+                        };
+                        Some((j, u0 - 1.0, u1 + 1.0))
                     })
                     .collect();
                 // World ray direction of pixel (u, v) is base + u·step (unnormalised).
@@ -465,10 +544,14 @@ impl RenderScene {
                         if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
                             // A moving item between this static point and the light shadows it.
                             let shadowed = match b.shadow_rgb.as_ref() {
-                                Some(sh) if !over_boxes.is_empty() => {
+                                Some(sh) if shadow_cands.iter().any(|c| uf >= c.1 && uf <= c.2) => {
                                     let p = eye + dir * (b.depth[i] / dir.dot(fwd)) + self.light * 1e-4;
                                     let near = over_union.is_some_and(|(mn, mx)| ray_hits_box(p, self.light, mn, mx));
-                                    (near && self.in_shadow(p, &over_boxes)).then_some(sh)
+                                    let boxes = shadow_cands
+                                        .iter()
+                                        .filter(|c| uf >= c.1 && uf <= c.2)
+                                        .map(|c| &over_boxes[c.0]);
+                                    (near && self.in_shadow(p, boxes)).then_some(sh)
                                 }
                                 _ => None,
                             };
@@ -602,6 +685,46 @@ fn convex_hull(mut pts: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
     }
     hull.pop();
     hull
+}
+
+/// The least `p·light` over the points `p` of a layer `base` seen by
+/// `camera` (`None` if it shows nothing): each is `eye + z·R·(x, y, 1)`,
+/// z its depth and (x, y) its ideal ray's slopes, so `p·light` is bilinear
+/// in z and (x, y) and its least over their ranges is at a corner of them.
+fn shadow_reach(
+    base: &RenderBuffers,
+    camera: &Camera,
+    ideal_map: Option<&Vec<(f32, f32)>>,
+    light: Vector,
+) -> Option<f32> {
+    let (zmin, zmax) = base
+        .depth
+        .iter()
+        .filter(|z| z.is_finite())
+        .fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
+    if zmin > zmax {
+        return None;
+    }
+    let k = &camera.intrinsics;
+    let (w, h) = (k.width as f32, k.height as f32);
+    let ((u0, u1), (v0, v1)) = match ideal_map {
+        None => ((0.0, w - 1.0), (0.0, h - 1.0)),
+        Some(m) => m.iter().fold(
+            ((f32::MAX, f32::MIN), (f32::MAX, f32::MIN)),
+            |((a, b), (c, d)), &(u, v)| ((a.min(u), b.max(u)), (c.min(v), d.max(v))),
+        ),
+    };
+    let lc = camera.camera_to_world.rotation.inverse() * light;
+    let mut m = f32::MAX;
+    for z in [zmin, zmax] {
+        for u in [u0, u1] {
+            for v in [v0, v1] {
+                let (x, y) = ((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+                m = m.min(z * (lc.x * x + lc.y * y + lc.z));
+            }
+        }
+    }
+    Some(camera.eye().dot(light) + m)
 }
 
 /// Slab test: whether the ray `o + t·d`, t ≥ 0, meets the box `[mn, mx]`.
@@ -847,9 +970,66 @@ pub fn wood_procedural(p: Vector, dark: bool) -> [f32; 3] {
     ]
 }
 
+/// Test switch: render without the static layer's shadow culling.
+#[cfg(not(test))]
+mod tests {
+    pub(super) fn no_shadow_culling() -> bool {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        static NO_SHADOW_CULLING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    pub(super) fn no_shadow_culling() -> bool {
+        NO_SHADOW_CULLING.with(|c| c.get())
+    }
+
+    /// The static layer's pixels that a moving item shadows are the same
+    /// with and without culling the shadow rays by the items' swept hulls.
+    #[test]
+    fn shadow_culling_drops_no_shadow() {
+        use crate::scene::Sensors;
+        for (scene, object) in [("katana", "pepsi_can"), ("kuka", "coffee_box"), ("katana", "book")] {
+            let s = Scene::load(scene_path(scene)).unwrap();
+            let l = s.lighting.for_sensors(Sensors::Realistic);
+            let mut rig = Rig::new(&s).unwrap();
+            let o = s.object(object).unwrap();
+            let pose = s.pose(&s.default_pose).unwrap();
+            rig.place_object(&s, o, pose, 0.0, crate::physics::Jittered::draw(&s, o, 0));
+            let mut fixed = RenderScene::from_rig(&rig, &l);
+            fixed.retain(|r| r.is_static());
+            let mut moving = RenderScene::from_rig(&rig, &l);
+            moving.occluders = fixed.items.clone();
+            moving.retain(|r| !r.is_static());
+            let mut shadowed = 0;
+            for spec in &s.cameras {
+                let cam = Camera::from_spec(spec).for_sensors(Sensors::Realistic).scaled(320, 240);
+                let base = fixed.render(&cam, true);
+                let culled = moving.render_over(&cam, true, &base);
+                NO_SHADOW_CULLING.with(|c| c.set(true));
+                let all = moving.render_over(&cam, true, &base);
+                NO_SHADOW_CULLING.with(|c| c.set(false));
+                assert_eq!(culled.rgb, all.rgb, "{scene} {}", cam.name);
+                // Pixels of the static layer that a moving item shadows.
+                shadowed += all
+                    .rgb
+                    .as_ref()
+                    .unwrap()
+                    .iter()
+                    .zip(base.rgb.as_ref().unwrap())
+                    .zip(&all.instance)
+                    .filter(|((a, b), &i)| a != b && (i == 1 || i == 2))
+                    .count();
+            }
+            assert!(shadowed > 0, "{scene}: no shadow on the table to lose");
+        }
+    }
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
 
