@@ -448,6 +448,35 @@ impl RenderScene {
                 let ray_base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
                 let step = col_x / k.fx;
                 for u in 0..w {
+                    // A pixel that no item's interval covers, nor any
+                    // shadow's, shows the static layer (or nothing) as it is:
+                    // what the ray cast below would give, without casting.
+                    let ufi = row_map.map_or(u as f32, |r| r[u].0);
+                    let covers = |a: f32, b: f32| ufi >= a && ufi <= b;
+                    if !cands.iter().any(|c| covers(c.1, c.2)) && !shadow_cands.iter().any(|c| covers(c.1, c.2)) {
+                        let i = v * w + u;
+                        match base.filter(|b| b.depth[i].is_finite()) {
+                            Some(b) => {
+                                drow[u] = b.depth[i];
+                                irow[u] = b.instance[i];
+                                if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
+                                    c[3 * u..3 * u + 3].copy_from_slice(&bc[3 * i..3 * i + 3]);
+                                    if let (Some(sr), Some(sh)) = (srow.as_deref_mut(), b.shadow_rgb.as_ref()) {
+                                        sr[3 * u..3 * u + 3].copy_from_slice(&sh[3 * i..3 * i + 3]);
+                                    }
+                                }
+                            }
+                            None => {
+                                if let Some(c) = crow.as_deref_mut() {
+                                    c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                                    if let Some(sr) = srow.as_deref_mut() {
+                                        sr[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                                    }
+                                }
+                            }
+                        }
+                        continue;
+                    }
                     let (uf, dir) = match row_map {
                         None => {
                             let uf = u as f32;
