@@ -63,13 +63,28 @@ pub fn apply_noise(data: &mut [u8], width: usize, channels: usize, noise: &Image
     if row_len == 0 {
         return;
     }
+    // μ and σ of every 8-bit value in every channel of this frame, by the
+    // same arithmetic as per pixel: a table lookup instead of a division and
+    // a square root per value.
+    assert!(channels <= 3, "apply_noise: {channels} channels (1 to 3)");
+    let table: Vec<[(f32, f32); 256]> = gains[..channels]
+        .iter()
+        .map(|&g| {
+            std::array::from_fn(|x| {
+                let mu = x as f32 * g;
+                (mu, noise_sigma(noise, mu))
+            })
+        })
+        .collect();
     data.par_chunks_mut(row_len).enumerate().for_each(|(v, row)| {
         let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ SALT, frame, v as u64));
-        for (i, px) in row.iter_mut().enumerate() {
-            let mu = f32::from(*px) * gains[i % channels];
-            let e: f32 = StandardNormal.sample(&mut rng);
-            let y = mu + noise_sigma(noise, mu) * e;
-            *px = y.round().clamp(0.0, 255.0) as u8;
+        for pixel in row.chunks_mut(channels) {
+            for (px, t) in pixel.iter_mut().zip(&table) {
+                let (mu, sigma) = t[usize::from(*px)];
+                let e: f32 = StandardNormal.sample(&mut rng);
+                let y = mu + sigma * e;
+                *px = y.round().clamp(0.0, 255.0) as u8;
+            }
         }
     });
 }
@@ -92,6 +107,47 @@ mod tests {
         let m = v.iter().map(|&x| x as f64).sum::<f64>() / n;
         let var = v.iter().map(|&x| (x as f64 - m).powi(2)).sum::<f64>() / (n - 1.0);
         (m, var)
+    }
+
+    /// The per-value arithmetic of [`apply_noise`], without its table.
+    fn apply_noise_per_pixel(
+        data: &mut [u8],
+        width: usize,
+        channels: usize,
+        noise: &ImageNoise,
+        seed: u64,
+        frame: u64,
+    ) {
+        let gains = frame_gains(noise, channels, seed, frame);
+        for (v, row) in data.chunks_mut(width * channels).enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ SALT, frame, v as u64));
+            for (i, px) in row.iter_mut().enumerate() {
+                let mu = f32::from(*px) * gains[i % channels];
+                let e: f32 = StandardNormal.sample(&mut rng);
+                let y = mu + noise_sigma(noise, mu) * e;
+                *px = y.round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+
+    #[test]
+    fn the_table_gives_the_per_pixel_arithmetic_bit_for_bit() {
+        use rand::Rng;
+        let n = ImageNoise {
+            exposure_jitter: 0.02,
+            white_balance_jitter: 0.01,
+            ..noise(15.0, 1.5)
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for channels in [1, 3] {
+            let img: Vec<u8> = (0..64 * 48 * channels).map(|_| rng.random()).collect();
+            for frame in 0..4 {
+                let (mut a, mut b) = (img.clone(), img.clone());
+                apply_noise(&mut a, 64, channels, &n, 9, frame);
+                apply_noise_per_pixel(&mut b, 64, channels, &n, 9, frame);
+                assert_eq!(a, b, "{channels} channels, frame {frame}");
+            }
+        }
     }
 
     #[test]
