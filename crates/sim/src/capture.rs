@@ -304,6 +304,20 @@ fn static_fingerprint(rs: &RenderScene) -> Option<String> {
     Some(s)
 }
 
+/// The entry `key` of the shared cache (with its capacity) if there is one,
+/// else of the capture's own map; made by `make` on first use.
+fn fetch<T>(
+    shared: Option<(&std::sync::Mutex<Fifo<T>>, usize)>,
+    own: &mut std::collections::HashMap<String, std::sync::Arc<T>>,
+    key: String,
+    make: impl FnOnce() -> T,
+) -> std::sync::Arc<T> {
+    match shared {
+        Some((fifo, capacity)) => LayerCache::get_or_make(fifo, capacity, key, make),
+        None => own.entry(key).or_insert_with(|| std::sync::Arc::new(make())).clone(),
+    }
+}
+
 /// The static layers of one capture: its lighting, and where its layers
 /// are kept (a [`LayerCache`], or its own map where a layer cannot be
 /// shared).
@@ -361,14 +375,8 @@ impl<'c> StaticLayers<'c> {
             rs.retain(|r| r.is_static());
             rs.render(cam, colour)
         };
-        if shared {
-            LayerCache::get_or_make(&self.cache.layers, self.cache.capacity, key, make)
-        } else {
-            self.own
-                .entry(key)
-                .or_insert_with(|| std::sync::Arc::new(make()))
-                .clone()
-        }
+        let shared = shared.then_some((&self.cache.layers, self.cache.capacity));
+        fetch(shared, &mut self.own, key, make)
     }
 
     /// The IR albedo ([`crate::kinect::ir_albedo`]) of `b`, a colour render
@@ -385,14 +393,8 @@ impl<'c> StaticLayers<'c> {
             rs.retain(|r| r.is_static());
             crate::kinect::ir_albedo(&rs, cam, &base)
         };
-        let base_albedo = if shared {
-            LayerCache::get_or_make(&self.cache.albedo, self.cache.capacity, key, make)
-        } else {
-            self.own_albedo
-                .entry(key)
-                .or_insert_with(|| std::sync::Arc::new(make()))
-                .clone()
-        };
+        let shared = shared.then_some((&self.cache.albedo, self.cache.capacity));
+        let base_albedo = fetch(shared, &mut self.own_albedo, key, make);
         crate::kinect::ir_albedo_over(&full, cam, b, &base, &base_albedo)
     }
 

@@ -403,46 +403,34 @@ impl RenderScene {
                         .iter()
                         .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1))),
                 };
-                let cands: Vec<(usize, f32, f32, f32)> = order
-                    .iter()
-                    .filter_map(|&i| {
-                        let c = &culls[i];
-                        if row_map.is_none() {
-                            if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
-                                return None;
-                            }
-                        } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
+                // The pixel interval of a cull's hull on this row (a pixel of
+                // margin), `None` if the row misses it.
+                let interval = |c: &Cull| -> Option<(f32, f32)> {
+                    if row_map.is_none() {
+                        if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
                             return None;
                         }
-                        let (u0, u1) = match &c.hull {
-                            None => (f32::MIN, f32::MAX),
-                            Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
-                            Some(hull) => hull_band_interval(hull, vlo, vhi)?,
-                        };
-                        Some((i, u0 - 1.0, u1 + 1.0, c.dmin))
-                    })
+                    } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
+                        return None;
+                    }
+                    let (u0, u1) = match &c.hull {
+                        None => (f32::MIN, f32::MAX),
+                        Some(hull) if hull.is_empty() => return None,
+                        Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
+                        Some(hull) => hull_band_interval(hull, vlo, vhi)?,
+                    };
+                    Some((u0 - 1.0, u1 + 1.0))
+                };
+                let cands: Vec<(usize, f32, f32, f32)> = order
+                    .iter()
+                    .filter_map(|&i| interval(&culls[i]).map(|(u0, u1)| (i, u0, u1, culls[i].dmin)))
                     .collect();
                 // The moving items that may shadow this row's static pixels,
                 // with their pixel interval.
                 let shadow_cands: Vec<(usize, f32, f32)> = shadow_culls
                     .iter()
                     .enumerate()
-                    .filter_map(|(j, c)| {
-                        if row_map.is_none() {
-                            if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
-                                return None;
-                            }
-                        } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
-                            return None;
-                        }
-                        let (u0, u1) = match &c.hull {
-                            None => (f32::MIN, f32::MAX),
-                            Some(hull) if hull.is_empty() => return None,
-                            Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
-                            Some(hull) => hull_band_interval(hull, vlo, vhi)?,
-                        };
-                        Some((j, u0 - 1.0, u1 + 1.0))
-                    })
+                    .filter_map(|(j, c)| interval(c).map(|(u0, u1)| (j, u0, u1)))
                     .collect();
                 // World ray direction of pixel (u, v) is base + u·step (unnormalised).
                 let ray_base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
