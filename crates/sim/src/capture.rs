@@ -192,10 +192,28 @@ fn background_with(scene: &Scene, req: &TrialRequest, cache: &LayerCache) -> Res
 /// on what the cache holds. [`run_trial`] and the other captures use
 /// [`LayerCache::shared`], one per process; the oldest layers are dropped
 /// past its capacity.
+///
+/// ```
+/// use afford_sim::capture::LayerCache;
+///
+/// // A cache of one's own, for `run_trial_with`, keeping at most 8 layers.
+/// let cache = LayerCache::new(8);
+/// assert!(cache.is_empty());
+/// assert_eq!(format!("{cache:?}"), "LayerCache { capacity: 8, layers: 0 }");
+/// ```
 pub struct LayerCache {
     capacity: usize,
     layers: std::sync::Mutex<Fifo<RenderBuffers>>,
     albedo: std::sync::Mutex<Fifo<Vec<f32>>>,
+}
+
+impl std::fmt::Debug for LayerCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LayerCache")
+            .field("capacity", &self.capacity)
+            .field("layers", &self.len())
+            .finish()
+    }
 }
 
 /// Entries in insertion order, the oldest dropped past a capacity.
