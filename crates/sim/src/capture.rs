@@ -387,6 +387,18 @@ impl<'c> StaticLayers<'c> {
     /// The static layer of `cam`, made on first use.
     fn layer(&mut self, rig: &Rig, cam: &Camera, colour: bool) -> std::sync::Arc<RenderBuffers> {
         let (key, shared) = self.key(rig, cam, colour);
+        self.layer_at(rig, cam, colour, key, shared)
+    }
+
+    /// [`Self::layer`] under its key (from [`Self::key`]).
+    fn layer_at(
+        &mut self,
+        rig: &Rig,
+        cam: &Camera,
+        colour: bool,
+        key: String,
+        shared: bool,
+    ) -> std::sync::Arc<RenderBuffers> {
         let lighting = &self.lighting;
         let make = || {
             let mut rs = RenderScene::from_rig(rig, lighting);
@@ -403,8 +415,8 @@ impl<'c> StaticLayers<'c> {
     /// ([`crate::kinect::ir_albedo_over`]; the same values).
     pub(crate) fn ir_albedo(&mut self, rig: &Rig, lighting: &Lighting, cam: &Camera, b: &RenderBuffers) -> Vec<f32> {
         let full = RenderScene::from_rig(rig, lighting);
-        let base = self.layer(rig, cam, true);
         let (key, shared) = self.key(rig, cam, true);
+        let base = self.layer_at(rig, cam, true, key.clone(), shared);
         let key = format!("{key}|albedo {lighting:?}");
         let make = || {
             let mut rs = RenderScene::from_rig(rig, lighting);

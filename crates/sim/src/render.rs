@@ -261,12 +261,7 @@ impl RenderScene {
                     .sum::<f32>()
                     .sqrt();
                 let mut pts = Vec::with_capacity(8);
-                for k in 0..8 {
-                    let p = Vector::new(
-                        if k & 1 == 0 { mn[0] } else { mx[0] },
-                        if k & 2 == 0 { mn[1] } else { mx[1] },
-                        if k & 4 == 0 { mn[2] } else { mx[2] },
-                    );
+                for p in box_corners(mn, mx) {
                     match camera.project_ideal(p) {
                         Some((u, v, _)) => pts.push((u, v)),
                         None => {
@@ -345,15 +340,7 @@ impl RenderScene {
                 over_boxes
                     .iter()
                     .map(|&(_, mn, mx)| {
-                        let corners: Vec<Vector> = (0..8)
-                            .map(|k| {
-                                Vector::new(
-                                    if k & 1 == 0 { mn[0] } else { mx[0] },
-                                    if k & 2 == 0 { mn[1] } else { mx[1] },
-                                    if k & 4 == 0 { mn[2] } else { mx[2] },
-                                )
-                            })
-                            .collect();
+                        let corners = box_corners(mn, mx);
                         let everywhere = Cull {
                             hull: None,
                             rows: (i32::MIN, i32::MAX),
@@ -742,6 +729,17 @@ fn shadow_reach(
         }
     }
     Some(camera.eye().dot(light) + m)
+}
+
+/// The eight corners of the box `[mn, mx]`.
+fn box_corners(mn: [f32; 3], mx: [f32; 3]) -> [Vector; 8] {
+    std::array::from_fn(|k| {
+        Vector::new(
+            if k & 1 == 0 { mn[0] } else { mx[0] },
+            if k & 2 == 0 { mn[1] } else { mx[1] },
+            if k & 4 == 0 { mn[2] } else { mx[2] },
+        )
+    })
 }
 
 /// Slab test: whether the ray `o + t·d`, t ≥ 0, meets the box `[mn, mx]`.
