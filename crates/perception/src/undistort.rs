@@ -98,6 +98,8 @@ struct Remap {
     height: u32,
     src: Vec<(f32, f32)>,
     taps: Vec<Option<Taps>>,
+    /// The taps in a compact form for [`Self::channels`], one per pixel.
+    cells: Vec<Cell>,
 }
 
 /// The four recorded pixels around a source position and their bilinear weights.
@@ -105,6 +107,35 @@ struct Remap {
 struct Taps {
     idx: [u32; 4],
     wt: [f32; 4],
+}
+
+/// [`Taps`] in 16 bytes: the top-left pixel, the steps to its right and
+/// lower neighbours (0 at the last column or row, where [`taps`] clamps),
+/// and the fractions the weights are made from. `base == u32::MAX`: no taps.
+#[derive(Clone, Copy)]
+struct Cell {
+    base: u32,
+    right: u16,
+    down: u16,
+    tx: f32,
+    ty: f32,
+}
+
+impl Cell {
+    const NONE: Cell = Cell {
+        base: u32::MAX,
+        right: 0,
+        down: 0,
+        tx: 0.0,
+        ty: 0.0,
+    };
+
+    /// The weights of [`taps`], by the same arithmetic.
+    #[inline]
+    fn weights(&self) -> [f32; 4] {
+        let (tx, ty) = (self.tx, self.ty);
+        [(1.0 - tx) * (1.0 - ty), tx * (1.0 - ty), (1.0 - tx) * ty, tx * ty]
+    }
 }
 
 impl Remap {
@@ -116,16 +147,81 @@ impl Remap {
                 src.push((x as f32, y as f32));
             }
         }
-        let taps = src.iter().map(|&(x, y)| taps(k.width, k.height, x, y)).collect();
+        let taps: Vec<Option<Taps>> = src.iter().map(|&(x, y)| taps(k.width, k.height, x, y)).collect();
+        // The compact form needs the row step to fit 16 bits; wider images
+        // keep the plain taps (`cells` empty).
+        let cells = if k.width <= u32::from(u16::MAX) {
+            src.iter()
+                .zip(&taps)
+                .map(|(&(x, y), t)| match t {
+                    Some(t) => Cell {
+                        base: t.idx[0],
+                        right: (t.idx[1] - t.idx[0]) as u16,
+                        down: (t.idx[2] - t.idx[0]) as u16,
+                        tx: x - x.floor(),
+                        ty: y - y.floor(),
+                    },
+                    None => Cell::NONE,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Remap {
             width: k.width,
             height: k.height,
             src,
             taps,
+            cells,
         }
     }
 
     fn channels(&self, data: &[u8], ch: usize) -> Vec<u8> {
+        match ch {
+            1 if !self.cells.is_empty() => self.channels_of::<1>(data),
+            3 if !self.cells.is_empty() => self.channels_of::<3>(data),
+            _ => self.channels_by_taps(data, ch),
+        }
+    }
+
+    /// [`Self::channels`] for `C` channels from the compact cells: the same
+    /// taps, weights and order of the sums, so the same bytes.
+    fn channels_of<const C: usize>(&self, data: &[u8]) -> Vec<u8> {
+        let mut out = vec![0u8; self.cells.len() * C];
+        for (o, cell) in out.chunks_exact_mut(C).zip(&self.cells) {
+            if cell.base == u32::MAX {
+                continue;
+            }
+            let wt = cell.weights();
+            let i0 = cell.base as usize * C;
+            let i1 = i0 + usize::from(cell.right) * C;
+            let i2 = i0 + usize::from(cell.down) * C;
+            let i3 = i2 + usize::from(cell.right) * C;
+            // The channels as lanes of four (the rest zero), so the compiler
+            // can do a pixel's channels at once; each lane is the scalar sum.
+            let px = |i: usize| -> [f32; 4] {
+                let mut a = [0.0; 4];
+                for (a, &b) in a.iter_mut().zip(&data[i..i + C]) {
+                    *a = f32::from(b);
+                }
+                a
+            };
+            let (p0, p1, p2, p3) = (px(i0), px(i1), px(i2), px(i3));
+            let mut v = [0.0f32; 4];
+            for l in 0..4 {
+                // Summed in the order of the taps.
+                v[l] = wt[0] * p0[l] + wt[1] * p1[l] + wt[2] * p2[l] + wt[3] * p3[l];
+            }
+            for (o, v) in o.iter_mut().zip(v) {
+                // `as u8` saturates (NaN to 0): what clamping to [0, 255] first gives.
+                *o = (v + 0.5) as u8;
+            }
+        }
+        out
+    }
+
+    /// [`Self::channels`] from the plain taps, any channel count.
+    fn channels_by_taps(&self, data: &[u8], ch: usize) -> Vec<u8> {
         let mut out = vec![0u8; self.taps.len() * ch];
         for (o, t) in out.chunks_exact_mut(ch).zip(&self.taps) {
             let Some(Taps { idx, wt }) = t else { continue };
@@ -322,6 +418,41 @@ mod tests {
             cx: 319.5,
             cy: 239.5,
         }
+    }
+
+    #[test]
+    fn the_compact_cells_give_the_taps_bytes() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut saw_outside = false;
+        for (w, h) in [(64u32, 48u32), (33, 17)] {
+            let k = Intrinsics {
+                width: w,
+                height: h,
+                fx: w as f32 * 0.9,
+                fy: w as f32 * 0.9,
+                cx: (w as f32 - 1.0) / 2.0,
+                cy: (h as f32 - 1.0) / 2.0,
+            };
+            for d in [
+                Distortion([-0.12, 0.08, 0.0, 0.0, 0.0]),
+                Distortion([0.2, -0.05, 0.004, -0.003, 0.01]),
+                Distortion([-0.4, 0.2, 0.0, 0.0, 0.0]),
+            ] {
+                let map = Remap::new(&k, &d);
+                assert_eq!(map.cells.len(), map.taps.len());
+                saw_outside |= map.taps.iter().any(Option::is_none);
+                for ch in [1, 3] {
+                    let data: Vec<u8> = (0..(w * h) as usize * ch).map(|_| rng.random()).collect();
+                    assert_eq!(
+                        map.channels(&data, ch),
+                        map.channels_by_taps(&data, ch),
+                        "{w}x{h} {d:?} {ch}"
+                    );
+                }
+            }
+        }
+        assert!(saw_outside, "a case with pixels seen from outside the image");
     }
 
     #[test]
