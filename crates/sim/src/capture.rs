@@ -165,7 +165,9 @@ pub fn render_background(scene: &Scene, req: &TrialRequest) -> Result<Vec<Frames
 }
 
 fn background_with(scene: &Scene, req: &TrialRequest, cache: &LayerCache) -> Result<Vec<Frames>> {
-    let mut layers = StaticLayers::new(trial_lighting(scene).for_background(), cache);
+    // The empty table with the arm at the push start looks the same in every
+    // trial of a push: its renders are kept whole, only the noise is new.
+    let mut layers = StaticLayers::new(trial_lighting(scene).for_background(), cache).keeping_whole_renders();
     let layers = &mut layers;
     let p = prepare(scene, req)?;
     let (mut rig, _) = build_rig(scene, &p, false)?;
@@ -205,6 +207,9 @@ pub struct LayerCache {
     capacity: usize,
     layers: std::sync::Mutex<Fifo<RenderBuffers>>,
     albedo: std::sync::Mutex<Fifo<Vec<f32>>>,
+    /// Whole renders (every item) of scenes that repeat from trial to trial:
+    /// the background.
+    whole: std::sync::Mutex<Fifo<RenderBuffers>>,
 }
 
 impl std::fmt::Debug for LayerCache {
@@ -212,6 +217,7 @@ impl std::fmt::Debug for LayerCache {
         f.debug_struct("LayerCache")
             .field("capacity", &self.capacity)
             .field("layers", &self.len())
+            .field("whole_renders", &lock(&self.whole).map.len())
             .finish()
     }
 }
@@ -254,12 +260,13 @@ impl LayerCache {
     pub const SHARED_CAPACITY: usize = 32;
 
     /// An empty cache that keeps at most `capacity` layers (and as many IR
-    /// albedo images).
+    /// albedo images, and as many whole background renders).
     pub fn new(capacity: usize) -> Self {
         LayerCache {
             capacity,
             layers: std::sync::Mutex::new(Fifo::new()),
             albedo: std::sync::Mutex::new(Fifo::new()),
+            whole: std::sync::Mutex::new(Fifo::new()),
         }
     }
 
@@ -307,10 +314,25 @@ fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 /// whose parameters are not listed here (its layer is then made per
 /// [`StaticLayers`], not shared).
 fn static_fingerprint(rs: &RenderScene) -> Option<String> {
+    fingerprint(rs.items.iter().filter(|i| i.role.is_static()))
+}
+
+/// [`static_fingerprint`] of the moving items (the arm and the object),
+/// with their velocities and centres of mass too (what motion blur reads).
+fn moving_fingerprint(rs: &RenderScene) -> Option<String> {
+    use std::fmt::Write;
+    let mut s = fingerprint(rs.items.iter().filter(|i| !i.role.is_static()))?;
+    for it in rs.items.iter().filter(|i| !i.role.is_static()) {
+        let _ = write!(s, "{:?} {:?} {:?};", it.linvel, it.angvel, it.com);
+    }
+    Some(s)
+}
+
+fn fingerprint<'a>(items: impl Iterator<Item = &'a crate::render::RenderItem>) -> Option<String> {
     use rapier3d::prelude::TypedShape;
     use std::fmt::Write;
     let mut s = String::new();
-    for it in rs.items.iter().filter(|i| i.role.is_static()) {
+    for it in items {
         let shape = match it.shape.as_typed_shape() {
             TypedShape::Cuboid(c) => format!("cuboid {:?}", c.half_extents),
             TypedShape::Cylinder(c) => format!("cylinder {:?} {:?}", c.half_height, c.radius),
@@ -344,6 +366,9 @@ pub(crate) struct StaticLayers<'c> {
     cache: &'c LayerCache,
     own: std::collections::HashMap<String, std::sync::Arc<RenderBuffers>>,
     own_albedo: std::collections::HashMap<String, std::sync::Arc<Vec<f32>>>,
+    /// Whether whole renders are kept in the cache too (for scenes that
+    /// repeat from trial to trial).
+    whole: bool,
 }
 
 impl<'c> StaticLayers<'c> {
@@ -354,13 +379,46 @@ impl<'c> StaticLayers<'c> {
             cache,
             own: Default::default(),
             own_albedo: Default::default(),
+            whole: false,
         }
+    }
+
+    /// Also keeps whole renders ([`Self::render`]) in the cache, under the key of the layer and of every moving item's
+    /// pose, velocity, material and shape: a scene that comes back exactly,
+    /// as the background does in every trial of a push, is rendered once.
+    pub(crate) fn keeping_whole_renders(mut self) -> Self {
+        self.whole = true;
+        self
+    }
+
+    /// The key of the whole render of `cam` (from [`Self::key`] and the
+    /// moving items), if whole renders are kept and it can be shared.
+    fn whole_key(&self, rig: &Rig, cam: &Camera, colour: bool) -> Option<String> {
+        if !self.whole {
+            return None;
+        }
+        let (key, shared) = self.key(rig, cam, colour);
+        let moving = moving_fingerprint(&RenderScene::from_rig(rig, &self.lighting))?;
+        shared.then(|| format!("{key}|whole {moving}"))
     }
 
     /// The render of `cam` over the static layer of the scene.
     pub(crate) fn render(&mut self, rig: &Rig, cam: &Camera, colour: bool) -> RenderBuffers {
-        let rs = self.moving(rig);
-        self.render_scene(rig, &rs, cam, colour)
+        match self.whole_key(rig, cam, colour) {
+            Some(key) => {
+                let cache = self.cache;
+                let make = || {
+                    let rs = self.moving(rig);
+                    self.render_scene(rig, &rs, cam, colour)
+                };
+                let b = LayerCache::get_or_make(&cache.whole, cache.capacity, key, make);
+                (*b).clone()
+            }
+            None => {
+                let rs = self.moving(rig);
+                self.render_scene(rig, &rs, cam, colour)
+            }
+        }
     }
 
     /// The moving items (arm and object) of the rig, with the static ones
@@ -909,19 +967,58 @@ mod realistic_reference {
         assert_eq!(got, REALISTIC_REFERENCE.to_vec(), "hashes as {got:x?}");
     }
 
-    /// Static layers made by another trial (another object, seed and
-    /// push) are reused, and the trial's bytes are those of the reference.
+    /// Static layers and whole background renders made by another trial
+    /// (another object and seed, the same push) are reused, and the trial's
+    /// bytes are those of the reference.
     #[test]
     fn layers_kept_from_another_trial_give_the_same_bytes() {
+        for (i, &(scene, object, want)) in REALISTIC_REFERENCE.iter().enumerate() {
+            let cache = LayerCache::new(LayerCache::SHARED_CAPACITY);
+            let first = if scene == "katana" {
+                "tennis_ball_tube"
+            } else {
+                "biscuit_box"
+            };
+            trial_hashes_with(scene, first, 7, &cache);
+            let made = cache.len();
+            let whole = lock(&cache.whole).map.len();
+            // Katana: the colour camera, both Bumblebee images, the video,
+            // under the trial's and the background's lighting; KUKA: the
+            // Kinect's stills and video.
+            assert!(made >= 2, "{scene}: {made} layers");
+            // The background of every still camera (and the Bumblebee's partner).
+            assert!(whole >= 1, "{scene}: {whole} whole renders");
+            assert_eq!(trial_hashes_with(scene, object, 2, &cache), want, "reference {i}");
+            assert_eq!(cache.len(), made, "{scene}: the second trial made no layer of its own");
+            assert_eq!(lock(&cache.whole).map.len(), whole, "{scene}: nor a background render");
+        }
+    }
+
+    /// A background render is kept only for the arm's exact state: another
+    /// push (another arm pose at the push start) renders its own.
+    #[test]
+    fn whole_renders_are_kept_per_arm_state() {
+        let mut s = Scene::load(scene_path("katana")).unwrap();
+        s.sensors = crate::scene::Sensors::Realistic;
         let cache = LayerCache::new(LayerCache::SHARED_CAPACITY);
-        trial_hashes_with("katana", "tennis_ball_tube", 7, &cache);
-        let made = cache.len();
-        // The colour camera, both Bumblebee images, the video, under the
-        // trial's and the background's lighting.
-        assert!(made >= 4, "{made} layers");
-        let (scene, object, want) = REALISTIC_REFERENCE[0];
-        assert_eq!(trial_hashes_with(scene, object, 2, &cache), want);
-        assert_eq!(cache.len(), made, "the second trial made no layer of its own");
+        let req = |push: &str| TrialRequest {
+            object: "pepsi_can".into(),
+            pose: None,
+            push: Some(push.into()),
+            seed: 1,
+        };
+        let a = background_with(&s, &req("centre"), &cache).unwrap();
+        let n = lock(&cache.whole).map.len();
+        let b = background_with(&s, &req("off_centre_far"), &cache).unwrap();
+        assert_eq!(
+            lock(&cache.whole).map.len(),
+            2 * n,
+            "a second arm state, its own renders"
+        );
+        let fresh = background_with(&s, &req("off_centre_far"), &LayerCache::new(4)).unwrap();
+        let bytes = |f: &[Frames]| sensors_hash(&f.iter().collect::<Vec<_>>());
+        assert_eq!(bytes(&b), bytes(&fresh));
+        assert_ne!(bytes(&a), bytes(&b));
     }
 }
 
