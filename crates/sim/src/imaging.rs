@@ -82,11 +82,28 @@ pub fn apply_noise(data: &mut [u8], width: usize, channels: usize, noise: &Image
             for (px, t) in pixel.iter_mut().zip(&table) {
                 let (mu, sigma) = t[usize::from(*px)];
                 let e: f32 = StandardNormal.sample(&mut rng);
-                let y = mu + sigma * e;
-                *px = y.round().clamp(0.0, 255.0) as u8;
+                *px = round_to_u8(mu + sigma * e);
             }
         }
     });
+}
+
+/// `y.round().clamp(0.0, 255.0) as u8` for every `f32` (NaN to 0), without
+/// the call to the C library's `roundf` that `f32::round` compiles to on a
+/// baseline x86-64 target. Below 0.5 both give 0. From 0.5 up, `y + 0.5`
+/// is exact or rounds to a value with the same integer part (`y` and
+/// `y + 0.5` lie in one binade, or the sum is a multiple of `y`'s ulp below
+/// the next integer), so its truncation is `y` rounded half away from
+/// zero; `y` is limited to 256 first, where the sum is still exact, and the
+/// saturating cast does the clamp at 255.
+#[inline]
+pub(crate) fn round_to_u8(y: f32) -> u8 {
+    let r = (y.min(256.0) + 0.5) as u8;
+    if y >= 0.5 {
+        r
+    } else {
+        0
+    }
 }
 
 #[cfg(test)]
@@ -128,6 +145,63 @@ mod tests {
                 *px = y.round().clamp(0.0, 255.0) as u8;
             }
         }
+    }
+
+    #[test]
+    fn rounding_to_u8_is_round_then_clamp() {
+        use rand::Rng;
+        let reference = |y: f32| y.round().clamp(0.0, 255.0) as u8;
+        let check = |y: f32| assert_eq!(round_to_u8(y), reference(y), "{y:e} ({:#x})", y.to_bits());
+        // Every float from −2 to 300 (about 2·10⁹ would be too many for a
+        // test: every 97th bit pattern), and each half-integer's neighbours,
+        // where rounding turns.
+        let (lo, hi) = (0.0f32.to_bits(), 300.0f32.to_bits());
+        for b in (lo..=hi).step_by(97) {
+            check(f32::from_bits(b));
+            check(-f32::from_bits(b));
+        }
+        for k in -10..=600 {
+            let h = k as f32 / 2.0;
+            let mut y = h;
+            for _ in 0..4 {
+                y = y.next_down();
+            }
+            for _ in 0..9 {
+                check(y);
+                y = y.next_up();
+            }
+        }
+        for y in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MAX,
+            f32::MIN,
+            1e9,
+            -1e9,
+            0.0,
+            -0.0,
+        ] {
+            check(y);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..1_000_000 {
+            check(f32::from_bits(rng.random()));
+        }
+    }
+
+    /// [`rounding_to_u8_is_round_then_clamp`] on all 2³² bit patterns
+    /// (`cargo test -p afford-sim --release --lib exhaustive -- --ignored`,
+    /// about half a minute).
+    #[test]
+    #[ignore = "all 2^32 floats; run in release"]
+    fn rounding_to_u8_is_round_then_clamp_exhaustive() {
+        let bad = (0..=u32::MAX)
+            .into_par_iter()
+            .map(f32::from_bits)
+            .filter(|&y| round_to_u8(y) != y.round().clamp(0.0, 255.0) as u8)
+            .count();
+        assert_eq!(bad, 0);
     }
 
     #[test]

@@ -223,7 +223,7 @@ pub fn noisy_grey(rgb: &[u8], width: usize, sigma: f32, seed: u64, frame: u64, s
             } else {
                 0.0
             };
-            *o = (y + n).round().clamp(0.0, 255.0) as u8;
+            *o = crate::imaging::round_to_u8(y + n);
         }
     });
     out
