@@ -192,7 +192,7 @@ mod tests {
 
     /// [`rounding_to_u8_is_round_then_clamp`] on all 2³² bit patterns
     /// (`cargo test -p afford-sim --release --lib exhaustive -- --ignored`,
-    /// about half a minute).
+    /// about 10 s once built).
     #[test]
     #[ignore = "all 2^32 floats; run in release"]
     fn rounding_to_u8_is_round_then_clamp_exhaustive() {
