@@ -28,7 +28,10 @@
 //!    shadows, the Kinect's depth edges), the points between the two seed
 //!    heights and a band of [`SegmentParams::background_seed_gap`] pixels
 //!    around the foreground seeds are unseeded: the image decides them (the
-//!    bottom of an object's sides lies within the plane threshold);
+//!    bottom of an object's sides lies within the plane threshold). On the
+//!    Katana rig the cut's foreground components smaller than a share of
+//!    the largest are then cleared ([`SegmentParams::component_share`], not
+//!    in Alg. 6: specks seeded by stereo mismatches);
 //! 5. `Y_FI` is eroded by α ([`SegmentParams::erosion`]): `M_FI`; the object
 //!    cloud `Y_FR` is the cluster points whose pixel is in `M_FI`;
 //! 6. the correspondences `Y_FC`, `Y_BC` are the clouds' `pixels`.
@@ -272,6 +275,23 @@ pub struct SegmentParams {
     /// Step 4: the graph cut runs in the bounding box of the foreground seeds
     /// grown by this many pixels. Default 40.
     pub roi_margin: u32,
+    /// Step 4 (not in Alg. 6): the 8-connected components of the cut's
+    /// foreground `Y_FI` smaller than this share of the largest are
+    /// cleared. On block-matched stereo the cut also gives the object
+    /// specks around it, seeded by stereo mismatches above the table that
+    /// the mean shift and the cluster-outlier step keep with the object;
+    /// they leave the mask's IoU near its value without them but spread its
+    /// convex hull, bounding box and perimeter, and so the 2-D features
+    /// O2a, O5a and O9a of "the object region" (Sec. 6.2.1.2). `None` keeps
+    /// the cut's foreground as it is, as Alg. 6. Katana default 0.2, chosen
+    /// on the tuning seeds 0–9 (80 trials, realistic sensors) from none,
+    /// 0.01, 0.05, 0.2 and 1: the mask's convex area over the true mask's,
+    /// median (95th percentile), 1.886 (4.095), 1.091 (1.296), and 1.090
+    /// (1.201) for each of 0.05, 0.2 and 1, which kept the same pixels;
+    /// 0.2, between them, leaves an object whose mask the cut splits into
+    /// two large parts both (crate README, "Specks of the cut"). KUKA
+    /// `None` (not tried on its dense Kinect depth).
+    pub component_share: Option<f32>,
     /// Step 4: graph-cut energy. Default: 8-connected, λ = 1, no data term
     /// and no background-difference term
     /// ([`GraphCutParams::background_weight`] 0: on the Katana tuning seeds
@@ -330,6 +350,7 @@ impl SegmentParams {
             background_seed_gap: 3,
             hull_fill: false,
             roi_margin: 40,
+            component_share: Some(0.2),
             graph_cut: GraphCutParams::default(),
             erosion: 1,
         }
@@ -359,6 +380,7 @@ impl SegmentParams {
             // failure and cost IoU (median 0.978 at radius 2, 0.997 off).
             background_depth: None,
             background_seed_height: 0.005,
+            component_share: None,
             link_neighbourhood: 2,
             min_region_points: 30,
             workspace: Some(Workspace {
@@ -373,6 +395,11 @@ impl SegmentParams {
         let bad = |name: &str, v: String| Err(PerceptionError::InvalidInput(format!("segmentation: `{name}` {v}")));
         if self.ransac_stride == 0 {
             return bad("ransac_stride", "must be ≥ 1".into());
+        }
+        if let Some(share) = self.component_share {
+            if !(0.0..=1.0).contains(&share) {
+                return bad("component_share", format!("must be in [0, 1], got {share}"));
+            }
         }
         if !(self.min_height.is_finite() && self.min_height >= 0.0) {
             return bad("min_height", format!("must be finite and ≥ 0, got {}", self.min_height));
@@ -915,7 +942,11 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
             let sub = crop(frame.image.expect("checked above"));
             let bg = frame.background_image.map(crop);
             let cut = graph_cut_with_background(sub.view(), bg.as_ref().map(Cropped::view), &seeds, &params.graph_cut)?;
-            (to_gray(&cut.mask), (n_fg, n_bg))
+            let mut m = to_gray(&cut.mask);
+            if let Some(share) = params.component_share {
+                keep_large_components(&mut m, share);
+            }
+            (m, (n_fg, n_bg))
         }
     };
     // Step 5: erosion by α and the final object cloud Y_FR.
@@ -949,6 +980,25 @@ pub fn segment_expecting(frame: &Frame<'_>, params: &SegmentParams, expected: &[
         rejected_regions,
         seeds,
     })
+}
+
+/// [`SegmentParams::component_share`]: clears the 8-connected components
+/// of `mask` (non-zero where set) with fewer pixels than `share` times the
+/// largest component's.
+fn keep_large_components(mask: &mut GrayImage, share: f32) {
+    use imageproc::region_labelling::{connected_components, Connectivity};
+    let labels = connected_components(&*mask, Connectivity::Eight, image::Luma([0u8]));
+    let mut size = vec![0usize; labels.as_raw().iter().copied().max().unwrap_or(0) as usize + 1];
+    for &l in labels.as_raw() {
+        size[l as usize] += 1;
+    }
+    // Label 0 is the background.
+    let largest = size.iter().skip(1).copied().max().unwrap_or(0);
+    for (m, &l) in mask.as_mut().iter_mut().zip(labels.as_raw()) {
+        if l > 0 && (size[l as usize] as f32) < share * largest as f32 {
+            *m = 0;
+        }
+    }
 }
 
 /// [`SegmentParams::hull_fill`]: the unseeded pixels of the window that
@@ -1154,6 +1204,42 @@ mod tests {
     /// box's size: the mean shift joins them in one cluster, and the
     /// cluster-outlier step drops the patch at the default share (0.75) but
     /// keeps it at 0.25.
+    #[test]
+    fn components_of_the_cut_below_the_share_are_cleared() {
+        // A 3×3 object, a pixel touching it diagonally (one component of
+        // 10), a speck and a two-pixel bit elsewhere.
+        let mut mask = GrayImage::new(12, 8);
+        for (x, y) in [
+            (1, 1),
+            (2, 1),
+            (3, 1),
+            (1, 2),
+            (2, 2),
+            (3, 2),
+            (1, 3),
+            (2, 3),
+            (3, 3),
+            (4, 4),
+            (9, 1),
+            (8, 6),
+            (9, 6),
+        ] {
+            mask.put_pixel(x, y, image::Luma([255]));
+        }
+        let on = |m: &GrayImage| m.as_raw().iter().filter(|&&v| v > 0).count();
+        let mut a = mask.clone();
+        keep_large_components(&mut a, 0.15);
+        assert_eq!(on(&a), 12, "the speck (1 < 1.5) goes, the pair (2) stays");
+        assert_eq!(a.get_pixel(9, 1)[0], 0);
+        let mut b = mask.clone();
+        keep_large_components(&mut b, 1.0);
+        assert_eq!(on(&b), 10);
+        assert!(b.get_pixel(4, 4)[0] > 0, "8-connected to the largest");
+        let mut c = mask.clone();
+        keep_large_components(&mut c, 0.0);
+        assert_eq!(c, mask);
+    }
+
     #[test]
     fn a_floating_component_of_the_cluster_is_dropped_at_the_default_share() {
         let (k, cam) = top_down_camera();

@@ -13,7 +13,7 @@
 //! ```text
 //! cargo run --release -p afford-rig --example tune_perception -- \
 //!     [--scene scenes/katana.toml]... [--seeds 0..5] [--video-size 320x240] \
-//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|sigma|background-term|min-region] [--out out/tune] [--threads 2]
+//!     [--sensors realistic] [--grid coarse|fine|segmentation|background|graphcut|after|depth-contact|link|motion-onset|hull|components|sigma|background-term|min-region] [--out out/tune] [--threads 2]
 //! ```
 
 use std::io::Write;
@@ -158,6 +158,17 @@ fn grid(which: &str) -> Vec<(String, PerceiveParams)> {
             let mut p = PerceiveParams::default();
             p.katana_segmentation.graph_cut.sigma = Some(sigma);
             out.push((format!("graph cut σ {sigma:.0}"), p));
+        }
+        return out;
+    }
+    if which == "components" {
+        // The Katana graph cut's foreground: as it is (Alg. 6), and without
+        // its components smaller than a share of the largest.
+        let mut out = vec![("the cut's whole foreground".to_string(), PerceiveParams::default())];
+        for share in [0.01f32, 0.05, 0.2, 1.0] {
+            let mut p = PerceiveParams::default();
+            p.katana_segmentation.component_share = Some(share);
+            out.push((format!("components ≥ {share:.2} of the largest"), p));
         }
         return out;
     }

@@ -112,6 +112,10 @@ pub struct TrialScore {
     pub simulate_s: f64,
     /// Seconds of perception.
     pub perceive_s: f64,
+    /// Convex area of the pre-push mask over that of the true mask (O2a
+    /// of the two, Sec. 6.2.1.2; 1 is right): how far specks the IoU
+    /// hardly sees spread the mask's hull.
+    pub convex_area_ratio: Option<f64>,
 }
 
 /// How trials are run.
@@ -144,6 +148,19 @@ pub fn truth_at(g: &GroundTruth, t: f64) -> Option<[f64; 3]> {
 
 fn iou(p: &TrialPerception, trial: &Trial) -> Option<f64> {
     mask_iou(&p.before.mask, &trial.truth.before_masks, &p.camera)
+}
+
+fn convex_area_ratio(p: &TrialPerception, trial: &Trial) -> Option<f64> {
+    use afford_perception::shape2d::{shape2d, BinaryMask};
+    let truth = trial.truth.before_masks.iter().find(|m| m.camera == p.camera)?;
+    let t = BinaryMask::new(
+        truth.width,
+        truth.height,
+        truth.data.iter().map(|&id| id == OBJECT_ID).collect(),
+    )
+    .ok()?;
+    let (a, b) = (shape2d(&p.before.mask).ok()?, shape2d(&t).ok()?);
+    (b.convex_area > 0.0).then(|| a.convex_area / b.convex_area)
 }
 
 fn cloud_purity(p: &TrialPerception, trial: &Trial) -> Option<f64> {
@@ -273,6 +290,7 @@ fn score_perceived(
         failure: None,
         simulate_s,
         perceive_s,
+        convex_area_ratio: None,
     };
     match perceived {
         Err(e) => s.failure = Some(e.to_string()),
@@ -280,6 +298,7 @@ fn score_perceived(
             s.iou = iou(&p, trial);
             s.after_iou = after_iou(&p, trial);
             s.cloud_purity = cloud_purity(&p, trial);
+            s.convex_area_ratio = convex_area_ratio(&p, trial);
             let errors: Vec<f64> = p
                 .trajectory
                 .points
@@ -328,7 +347,7 @@ pub fn score_all(
 /// Header of the per-trial CSV.
 pub const CSV_HEADER: &str =
     "scene,object,pose,push,seed,video,sensors,outcome,iou,after_iou,cloud_purity,centroid_rmse_m,final_error_m,\
-contact_frame,true_contact_frame,contact_error_frames,failure,simulate_s,perceive_s\n";
+contact_frame,true_contact_frame,contact_error_frames,failure,simulate_s,perceive_s,convex_area_ratio\n";
 
 fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
     v.as_ref().map(|x| x.to_string()).unwrap_or_default()
@@ -346,7 +365,7 @@ fn quoted(s: &str) -> String {
 pub fn csv_row(s: &TrialScore) -> String {
     let f = |v: &Option<f64>| v.map(|x| format!("{x:.6}")).unwrap_or_default();
     format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}\n",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}\n",
         s.scene,
         s.object,
         s.pose,
@@ -365,7 +384,8 @@ pub fn csv_row(s: &TrialScore) -> String {
         opt(&s.contact_error),
         quoted(s.failure.as_deref().unwrap_or("")),
         s.simulate_s,
-        s.perceive_s
+        s.perceive_s,
+        f(&s.convex_area_ratio)
     )
 }
 
@@ -494,6 +514,7 @@ mod tests {
             failure: failure.then(|| "no contact, frame 3".into()),
             simulate_s: 0.0,
             perceive_s: 0.0,
+            convex_area_ratio: iou.map(|_| 1.1),
         }
     }
 
