@@ -383,9 +383,10 @@ impl<'c> StaticLayers<'c> {
         }
     }
 
-    /// Also keeps whole renders ([`Self::render`]) in the cache, under the key of the layer and of every moving item's
-    /// pose, velocity, material and shape: a scene that comes back exactly,
-    /// as the background does in every trial of a push, is rendered once.
+    /// Also keeps whole renders ([`Self::render`]) in the cache, under the
+    /// key of the layer and of every moving item's pose, velocity, centre
+    /// of mass, material and shape: a scene that comes back exactly, as the
+    /// background does in every trial of a push, is rendered once.
     pub(crate) fn keeping_whole_renders(mut self) -> Self {
         self.whole = true;
         self
