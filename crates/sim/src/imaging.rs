@@ -106,6 +106,20 @@ pub(crate) fn round_to_u8(y: f32) -> u8 {
     }
 }
 
+/// `Some(x.round())` for `x ≥ 0.5`, `None` below 0.5 and for NaN, without
+/// `roundf`: below 2²³ by truncating `x + 0.5` (exact there, as for
+/// [`round_to_u8`]), above it `x` is an integer already. For the depth
+/// models' positive quantities (disparity steps, millimetres), whose
+/// values below 0.5 all mean "no measurement" or 0.
+#[inline]
+pub(crate) fn round_from_half(x: f32) -> Option<f32> {
+    if x >= 0.5 {
+        Some(if x < 8_388_608.0 { ((x + 0.5) as u32) as f32 } else { x })
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,6 +202,60 @@ mod tests {
         for _ in 0..1_000_000 {
             check(f32::from_bits(rng.random()));
         }
+    }
+
+    #[test]
+    fn rounding_from_a_half_is_round() {
+        use rand::Rng;
+        let check = |x: f32| {
+            let want = (x >= 0.5).then(|| x.round());
+            assert_eq!(round_from_half(x).map(f32::to_bits), want.map(f32::to_bits), "{x:e}");
+        };
+        for b in (0u32..=u32::MAX).step_by(4099) {
+            check(f32::from_bits(b));
+        }
+        for k in 0..=2000 {
+            let h = k as f32 / 2.0;
+            let mut y = h;
+            for _ in 0..4 {
+                y = y.next_down();
+            }
+            for _ in 0..9 {
+                check(y);
+                y = y.next_up();
+            }
+        }
+        for x in [
+            8_388_607.5f32,
+            8_388_608.0,
+            8_388_609.0,
+            16_777_215.0,
+            1e30,
+            f32::INFINITY,
+            f32::NAN,
+            0.5,
+            0.49999997,
+        ] {
+            check(x);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for _ in 0..1_000_000 {
+            check(rng.random_range(0.0f32..70_000.0));
+        }
+    }
+
+    /// [`rounding_from_a_half_is_round`] on all 2³² bit patterns (`cargo
+    /// test -p afford-sim --release --lib exhaustive -- --ignored` runs
+    /// both exhaustive tests).
+    #[test]
+    #[ignore = "all 2^32 floats; run in release"]
+    fn rounding_from_a_half_is_round_exhaustive() {
+        let bad = (0..=u32::MAX)
+            .into_par_iter()
+            .map(f32::from_bits)
+            .filter(|&x| round_from_half(x).map(f32::to_bits) != (x >= 0.5).then(|| x.round().to_bits()))
+            .count();
+        assert_eq!(bad, 0);
     }
 
     /// [`rounding_to_u8_is_round_then_clamp`] on all 2³² bit patterns

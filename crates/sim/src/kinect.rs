@@ -391,7 +391,12 @@ pub fn kinect_depth(
             }
             let mut zm = z + axial_sigma_coeff * z * z * e;
             if q > 0.0 && fb_ref > 0.0 {
-                let d = (fb_ref / zm / q).round() * q;
+                // Below half a step (or NaN) the rounded disparity is ≤ 0
+                // (or NaN): no depth either way.
+                let Some(n) = crate::imaging::round_from_half(fb_ref / zm / q) else {
+                    continue;
+                };
+                let d = n * q;
                 if d <= 0.0 {
                     continue;
                 }

@@ -56,7 +56,7 @@ impl DepthImage {
             .iter()
             .map(|&z| {
                 if z.is_finite() && z > 0.0 && z * 1000.0 < 65535.5 {
-                    (z * 1000.0).round() as u16
+                    crate::imaging::round_from_half(z * 1000.0).map_or(0, |mm| mm as u16)
                 } else {
                     0
                 }
@@ -332,6 +332,38 @@ mod tests {
     use crate::render::RenderScene;
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
+
+    #[test]
+    fn millimetres_round_half_away_from_zero_and_zero_where_missing() {
+        let reference = |z: f32| {
+            if z.is_finite() && z > 0.0 && z * 1000.0 < 65535.5 {
+                (z * 1000.0).round() as u16
+            } else {
+                0
+            }
+        };
+        // Every float from 0 to 70 m in steps of 1009 bit patterns, and the
+        // specials.
+        let mut data: Vec<f32> = (0..=70.0f32.to_bits()).step_by(1009).map(f32::from_bits).collect();
+        data.extend([
+            f32::NAN,
+            f32::INFINITY,
+            -1.0,
+            -0.0,
+            0.0005,
+            0.0004999,
+            65.5355,
+            65.5354,
+            65.536,
+        ]);
+        let img = DepthImage {
+            width: data.len() as u32,
+            height: 1,
+            data: data.clone(),
+        };
+        let want: Vec<u16> = data.iter().map(|&z| reference(z)).collect();
+        assert_eq!(img.to_millimetres(), want);
+    }
 
     fn noise_ratio(scene: &str) -> (f64, usize) {
         let s = Scene::load(scene_path(scene)).unwrap();
