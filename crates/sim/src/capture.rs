@@ -201,7 +201,7 @@ fn background_with(scene: &Scene, req: &TrialRequest, cache: &LayerCache) -> Res
 /// // A cache of one's own, for `run_trial_with`, keeping at most 8 layers.
 /// let cache = LayerCache::new(8);
 /// assert!(cache.is_empty());
-/// assert_eq!(format!("{cache:?}"), "LayerCache { capacity: 8, layers: 0 }");
+/// assert_eq!(format!("{cache:?}"), "LayerCache { capacity: 8, layers: 0, whole_renders: 0 }");
 /// ```
 pub struct LayerCache {
     capacity: usize,
