@@ -161,29 +161,39 @@ mod tests {
         }
     }
 
+    /// Each half-integer k/2 of `ks` and its four neighbours either side,
+    /// where rounding turns.
+    fn near_halves(ks: std::ops::RangeInclusive<i32>) -> Vec<f32> {
+        ks.flat_map(|k| {
+            let mut y = k as f32 / 2.0;
+            for _ in 0..4 {
+                y = y.next_down();
+            }
+            (0..9).map(move |_| {
+                let v = y;
+                y = y.next_up();
+                v
+            })
+        })
+        .collect()
+    }
+
     #[test]
     fn rounding_to_u8_is_round_then_clamp() {
         use rand::Rng;
         let reference = |y: f32| y.round().clamp(0.0, 255.0) as u8;
         let check = |y: f32| assert_eq!(round_to_u8(y), reference(y), "{y:e} ({:#x})", y.to_bits());
-        // Every float from −2 to 300 (about 2·10⁹ would be too many for a
-        // test: every 97th bit pattern), and each half-integer's neighbours,
-        // where rounding turns.
+        // Every 97th float from −300 to 300 (all 2·10⁹ would be too many
+        // for a test), and each half-integer's neighbours.
         let (lo, hi) = (0.0f32.to_bits(), 300.0f32.to_bits());
         for b in (lo..=hi).step_by(97) {
             check(f32::from_bits(b));
             check(-f32::from_bits(b));
         }
-        for k in -10..=600 {
-            let h = k as f32 / 2.0;
-            let mut y = h;
-            for _ in 0..4 {
-                y = y.next_down();
-            }
-            for _ in 0..9 {
-                check(y);
-                y = y.next_up();
-            }
+        let one = near_halves(1..=1);
+        assert!(one.len() == 9 && one.windows(2).all(|p| p[0] < p[1]) && one[4] == 0.5);
+        for y in near_halves(-10..=600) {
+            check(y);
         }
         for y in [
             f32::NAN,
@@ -214,16 +224,8 @@ mod tests {
         for b in (0u32..=u32::MAX).step_by(4099) {
             check(f32::from_bits(b));
         }
-        for k in 0..=2000 {
-            let h = k as f32 / 2.0;
-            let mut y = h;
-            for _ in 0..4 {
-                y = y.next_down();
-            }
-            for _ in 0..9 {
-                check(y);
-                y = y.next_up();
-            }
+        for y in near_halves(0..=2000) {
+            check(y);
         }
         for x in [
             8_388_607.5f32,
