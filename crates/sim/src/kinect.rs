@@ -28,7 +28,7 @@
 //!   another resolution.
 //!
 //! Noise is drawn per row from ChaCha8 seeded by `(seed, frame, row)`, one
-//! normal deviate per pixel as in the ideal model; rows run in parallel and
+//! normal deviate per pixel as in the ideal model; bands of rows run in parallel and
 //! the result does not depend on thread count.
 
 use std::path::Path;
@@ -278,6 +278,9 @@ impl<'a> AlbedoLookup<'a> {
     }
 }
 
+/// Rows per parallel task of [`kinect_depth`].
+const BAND_ROWS: usize = 16;
+
 /// Applies the realistic Kinect model to true depths (`INFINITY` = no
 /// surface) with the per-pixel IR albedo (`None`: every surface returns
 /// fully, only the incidence angle counts). `None` for non-RGB-D cameras.
@@ -306,107 +309,83 @@ pub fn kinect_depth(
     let fbp = k.fx * b;
     let fb_ref = kinect.reference_fx * b.abs();
     let q = kinect.disparity_step_px;
-    let point = |u: usize, v: usize, z: f32| [(u as f32 - k.cx) * z / k.fx, (v as f32 - k.cy) * z / k.fy, z];
-    // Every pixel's back-projection, for the surface normals (each pixel's is
-    // used by its four neighbours).
-    let points: Option<Vec<[f32; 3]>> = (kinect.ir_min_return > 0.0).then(|| {
-        let mut pts = vec![[0.0f32; 3]; w * h];
-        pts.par_chunks_mut(w.max(1)).enumerate().for_each(|(v, row)| {
-            for (u, o) in row.iter_mut().enumerate() {
-                *o = point(u, v, truth[v * w + u]);
+    let mut out = vec![f32::NAN; w * h];
+    if w == 0 || h == 0 {
+        return Some(DepthImage {
+            width: w as u32,
+            height: h as u32,
+            data: out,
+        });
+    }
+    let normals = kinect.ir_min_return > 0.0;
+    let pixels = PixelModel {
+        min_range: *min_range,
+        max_range: *max_range,
+        edge_jump: *edge_jump,
+        axial_sigma_coeff: *axial_sigma_coeff,
+        quantise: q > 0.0 && fb_ref > 0.0,
+        fb_ref,
+        q,
+    };
+    // Bands of rows in parallel. Each band back-projects the pixels of its
+    // rows and of the rows next to it once (each pixel's back-projection is
+    // used by its four neighbours' surface normals), into buffers of the
+    // band's size, and works a row at a time in passes over whole rows.
+    out.par_chunks_mut(w * BAND_ROWS)
+        .enumerate()
+        .for_each(|(band_index, band)| {
+            let v0 = band_index * BAND_ROWS;
+            let p0 = v0.saturating_sub(1);
+            let p1 = (v0 + band.len() / w).min(h - 1);
+            // x and y of the back-projection of the pixels of rows p0..=p1
+            // (z is the true depth).
+            let (mut xs, mut ys) = (Vec::new(), Vec::new());
+            if normals {
+                xs.reserve_exact((p1 + 1 - p0) * w);
+                ys.reserve_exact((p1 + 1 - p0) * w);
+                for v in p0..=p1 {
+                    let tr = &truth[v * w..(v + 1) * w];
+                    xs.extend(tr.iter().enumerate().map(|(u, &z)| (u as f32 - k.cx) * z / k.fx));
+                    ys.extend(tr.iter().map(|&z| (v as f32 - k.cy) * z / k.fy));
+                }
+            }
+            let mut shadow = vec![false; w];
+            let mut e = vec![0.0f32; w];
+            let mut returns = vec![true; w];
+            for (r, row) in band.chunks_mut(w).enumerate() {
+                let v = v0 + r;
+                let tr = &truth[v * w..(v + 1) * w];
+                projector_shadow(tr, fbp, b > 0.0, &mut shadow);
+                // One deviate per pixel, in pixel order, whatever the pixel.
+                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
+                for x in e.iter_mut() {
+                    *x = StandardNormal.sample(&mut rng);
+                }
+                if normals {
+                    let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
+                    let at = |vv: usize| {
+                        let (i, j) = ((vv - p0) * w, vv * w);
+                        Neighbours {
+                            x: &xs[i..i + w],
+                            y: &ys[i..i + w],
+                            z: &truth[j..j + w],
+                        }
+                    };
+                    let albedo_row = albedo.map(|a| &a[v * w..(v + 1) * w]);
+                    ir_returns(
+                        [at(vu), at(v), at(vd)],
+                        vu != vd,
+                        b,
+                        albedo_row,
+                        kinect.ir_min_return,
+                        &mut returns,
+                    );
+                }
+                let above = (v > 0).then(|| &truth[(v - 1) * w..v * w]);
+                let below = (v + 1 < h).then(|| &truth[(v + 1) * w..(v + 2) * w]);
+                pixels.row(tr, above, below, &e, &shadow, &returns, row);
             }
         });
-        pts
-    });
-    let mut out = vec![f32::NAN; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-        let tr = &truth[v * w..(v + 1) * w];
-        // Projector shadow along this row (disparity-space occlusion test).
-        let mut shadow = vec![false; w];
-        let mut edge = f32::INFINITY;
-        if b > 0.0 {
-            // Occluders lie to the right: scan right to left, keeping the
-            // smallest projector column seen.
-            for u in (0..w).rev() {
-                let z = tr[u];
-                if z.is_finite() && z > 0.0 {
-                    let up = u as f32 - fbp / z;
-                    shadow[u] = up >= edge;
-                    edge = edge.min(up);
-                }
-            }
-        } else {
-            edge = f32::NEG_INFINITY;
-            for (u, (&z, s)) in tr.iter().zip(shadow.iter_mut()).enumerate() {
-                if z.is_finite() && z > 0.0 {
-                    let up = u as f32 - fbp / z;
-                    *s = up <= edge;
-                    edge = edge.max(up);
-                }
-            }
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
-        for (u, o) in row.iter_mut().enumerate() {
-            let z = tr[u];
-            let e: f32 = StandardNormal.sample(&mut rng);
-            if !z.is_finite() || z < *min_range || z > *max_range || shadow[u] {
-                continue;
-            }
-            // Missing depth at depth jumps to any 4-neighbour.
-            let jump = |zn: f32| !zn.is_finite() || (zn - z).abs() > *edge_jump;
-            let is_edge = (u > 0 && jump(tr[u - 1]))
-                || (u + 1 < w && jump(tr[u + 1]))
-                || (v > 0 && jump(truth[(v - 1) * w + u]))
-                || (v + 1 < h && jump(truth[(v + 1) * w + u]));
-            if is_edge {
-                continue;
-            }
-            if let Some(pts) = &points {
-                let a = albedo.map_or(1.0, |a| a[v * w + u]);
-                // Surface normal from the neighbours' back-projections (one-sided at the border).
-                let (ul, ur) = (u.saturating_sub(1), (u + 1).min(w - 1));
-                let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
-                let mut cos = 1.0;
-                if ul != ur && vu != vd {
-                    let (pl, pr) = (pts[v * w + ul], pts[v * w + ur]);
-                    let (pu, pd) = (pts[vu * w + u], pts[vd * w + u]);
-                    let ex = [pr[0] - pl[0], pr[1] - pl[1], pr[2] - pl[2]];
-                    let ey = [pd[0] - pu[0], pd[1] - pu[1], pd[2] - pu[2]];
-                    let n = [
-                        ex[1] * ey[2] - ex[2] * ey[1],
-                        ex[2] * ey[0] - ex[0] * ey[2],
-                        ex[0] * ey[1] - ex[1] * ey[0],
-                    ];
-                    let p = pts[v * w + u];
-                    let l = [b - p[0], -p[1], -p[2]];
-                    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                    let ll = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
-                    if nn > 0.0 && ll > 0.0 {
-                        cos = ((n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / (nn * ll)).abs();
-                    }
-                }
-                if a * cos < kinect.ir_min_return {
-                    continue;
-                }
-            }
-            let mut zm = z + axial_sigma_coeff * z * z * e;
-            if q > 0.0 && fb_ref > 0.0 {
-                // Below half a step (or NaN) the rounded disparity is ≤ 0
-                // (or NaN): no depth either way.
-                let Some(n) = crate::imaging::round_from_half(fb_ref / zm / q) else {
-                    continue;
-                };
-                let d = n * q;
-                if d <= 0.0 {
-                    continue;
-                }
-                zm = fb_ref / d;
-            }
-            if zm.is_finite() && zm > 0.0 {
-                *o = zm;
-            }
-        }
-    });
     Some(DepthImage {
         width: w as u32,
         height: h as u32,
@@ -414,15 +393,368 @@ pub fn kinect_depth(
     })
 }
 
+/// The per-pixel part of [`kinect_depth`] after the projector shadow and
+/// the IR return: range, depth jumps, axial noise and quantisation.
+struct PixelModel {
+    min_range: f32,
+    max_range: f32,
+    edge_jump: f32,
+    axial_sigma_coeff: f32,
+    quantise: bool,
+    fb_ref: f32,
+    q: f32,
+}
+
+impl PixelModel {
+    /// Whether the step from depth `z` to a 4-neighbour's `zn` is a depth
+    /// jump (no depth at `z`).
+    #[inline(always)]
+    fn jump(&self, z: f32, zn: f32) -> bool {
+        !zn.is_finite() | ((zn - z).abs() > self.edge_jump)
+    }
+
+    /// The measured depth of a pixel of true depth `z` and normal deviate
+    /// `e` (NaN for none); `keep` false for a pixel already without depth
+    /// (shadowed, too little IR return, at a depth jump).
+    #[inline(always)]
+    fn depth(&self, z: f32, e: f32, keep: bool) -> f32 {
+        let mut ok = keep & z.is_finite() & (z >= self.min_range) & (z <= self.max_range);
+        let mut zm = z + self.axial_sigma_coeff * z * z * e;
+        if self.quantise {
+            // Disparity in steps, rounded as `imaging::round_from_half` (the
+            // i32 cast is the u32 one there for the values kept, from 0.5 up
+            // to 2^23); below half a step (or NaN) the rounded disparity is
+            // ≤ 0 (or NaN): no depth either way.
+            let t = self.fb_ref / zm / self.q;
+            let n = if t < 8_388_608.0 { ((t + 0.5) as i32) as f32 } else { t };
+            let d = n * self.q;
+            ok &= (t >= 0.5) & (d > 0.0);
+            zm = self.fb_ref / d;
+        }
+        if ok & zm.is_finite() & (zm > 0.0) {
+            zm
+        } else {
+            f32::NAN
+        }
+    }
+
+    /// One image row: true depths `tr`, the rows above and below (`None`
+    /// at the image's border), one deviate per pixel, the shadow and IR
+    /// return flags; the measured depths into `out`. A pass over the row
+    /// for the compiler to vectorise.
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &self,
+        tr: &[f32],
+        above: Option<&[f32]>,
+        below: Option<&[f32]>,
+        e: &[f32],
+        shadow: &[bool],
+        returns: &[bool],
+        out: &mut [f32],
+    ) {
+        let w = out.len();
+        let (tr, e, shadow, returns) = (&tr[..w], &e[..w], &shadow[..w], &returns[..w]);
+        // Missing rows stand in as the row itself, their jumps not counted.
+        let (has_above, has_below) = (above.is_some(), below.is_some());
+        let above = &above.unwrap_or(tr)[..w];
+        let below = &below.unwrap_or(tr)[..w];
+        let vertical = |u: usize| (has_above & self.jump(tr[u], above[u])) | (has_below & self.jump(tr[u], below[u]));
+        let border = |u: usize| {
+            let edge =
+                (u > 0 && self.jump(tr[u], tr[u - 1])) | (u + 1 < w && self.jump(tr[u], tr[u + 1])) | vertical(u);
+            self.depth(tr[u], e[u], !shadow[u] & returns[u] & !edge)
+        };
+        out[0] = border(0);
+        if w < 2 {
+            return;
+        }
+        out[w - 1] = border(w - 1);
+        for u in 1..w - 1 {
+            let z = tr[u];
+            let edge = self.jump(z, tr[u - 1])
+                | self.jump(z, tr[u + 1])
+                | (has_above & self.jump(z, above[u]))
+                | (has_below & self.jump(z, below[u]));
+            out[u] = self.depth(z, e[u], !shadow[u] & returns[u] & !edge);
+        }
+    }
+}
+
+/// The projector shadow along an image row of true depths (disparity-space
+/// occlusion test, the module's docs); `fbp` the projector offset times the
+/// focal length in this image's pixels, `right` for a projector on the
+/// right. Pixels without a surface are not shadowed.
+fn projector_shadow(tr: &[f32], fbp: f32, right: bool, shadow: &mut [bool]) {
+    shadow.fill(false);
+    if right {
+        // Occluders lie to the right: scan right to left, keeping the
+        // smallest projector column seen.
+        let mut edge = f32::INFINITY;
+        for u in (0..tr.len()).rev() {
+            let z = tr[u];
+            if z.is_finite() && z > 0.0 {
+                let up = u as f32 - fbp / z;
+                shadow[u] = up >= edge;
+                edge = edge.min(up);
+            }
+        }
+    } else {
+        let mut edge = f32::NEG_INFINITY;
+        for (u, (&z, s)) in tr.iter().zip(shadow.iter_mut()).enumerate() {
+            if z.is_finite() && z > 0.0 {
+                let up = u as f32 - fbp / z;
+                *s = up <= edge;
+                edge = edge.max(up);
+            }
+        }
+    }
+}
+
+/// One image row's back-projections (x, y, z), of the same length.
+#[derive(Clone, Copy)]
+struct Neighbours<'a> {
+    x: &'a [f32],
+    y: &'a [f32],
+    z: &'a [f32],
+}
+
+/// Whether the IR pattern returns at each pixel of a row: `albedo · cos θ`
+/// at least `min_return`, θ between the surface normal (from the
+/// back-projections of the pixel's four neighbours, one-sided at the
+/// border; none — cos θ = 1 — in an image one pixel wide or high) and the
+/// direction to the projector at `(b, 0, 0)`. `rows` are the rows above,
+/// of and below the pixel (the row itself at the image's border). Written
+/// as a pass over the row for the compiler to vectorise; every value is
+/// computed by the same operations in the same order as for one pixel,
+/// and a NaN return (never below the threshold) counts as returned, as it
+/// did a pixel at a time.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn ir_returns(
+    rows: [Neighbours; 3],
+    vertical: bool,
+    b: f32,
+    albedo: Option<&[f32]>,
+    min_return: f32,
+    returns: &mut [bool],
+) {
+    let [up, c, down] = rows;
+    let w = returns.len();
+    let (cx, cy, cz) = (&c.x[..w], &c.y[..w], &c.z[..w]);
+    let (ux, uy, uz) = (&up.x[..w], &up.y[..w], &up.z[..w]);
+    let (dx, dy, dz) = (&down.x[..w], &down.y[..w], &down.z[..w]);
+    let albedo = albedo.map(|a| &a[..w]);
+    let albedo_at = |u: usize| albedo.map_or(1.0, |a| a[u]);
+    if w < 2 || !vertical {
+        for (u, o) in returns.iter_mut().enumerate() {
+            *o = !(albedo_at(u) < min_return);
+        }
+        return;
+    }
+    // Pixel u with its left and right neighbours ul and ur.
+    let at = |u: usize, ul: usize, ur: usize| {
+        let ex = [cx[ur] - cx[ul], cy[ur] - cy[ul], cz[ur] - cz[ul]];
+        let ey = [dx[u] - ux[u], dy[u] - uy[u], dz[u] - uz[u]];
+        !(albedo_at(u) * cos_to_projector(ex, ey, [cx[u], cy[u], cz[u]], b) < min_return)
+    };
+    returns[0] = at(0, 0, 1);
+    returns[w - 1] = at(w - 1, w - 2, w - 1);
+    // The same for the pixels between, without a call per pixel.
+    let ones;
+    let a = match albedo {
+        Some(a) => a,
+        None => {
+            ones = vec![1.0; w];
+            &ones[..]
+        }
+    };
+    for u in 1..w - 1 {
+        let ex = [cx[u + 1] - cx[u - 1], cy[u + 1] - cy[u - 1], cz[u + 1] - cz[u - 1]];
+        let ey = [dx[u] - ux[u], dy[u] - uy[u], dz[u] - uz[u]];
+        returns[u] = !(a[u] * cos_to_projector(ex, ey, [cx[u], cy[u], cz[u]], b) < min_return);
+    }
+}
+
+/// |cos θ| between the surface normal `ex × ey` at the back-projection `p`
+/// and the direction from `p` to the projector at `(b, 0, 0)`; 1 where
+/// either vector is zero.
+#[inline(always)]
+fn cos_to_projector(ex: [f32; 3], ey: [f32; 3], p: [f32; 3], b: f32) -> f32 {
+    let n = [
+        ex[1] * ey[2] - ex[2] * ey[1],
+        ex[2] * ey[0] - ex[0] * ey[2],
+        ex[0] * ey[1] - ex[1] * ey[0],
+    ];
+    let l = [b - p[0], -p[1], -p[2]];
+    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let ll = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+    let cos = ((n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / (nn * ll)).abs();
+    if (nn > 0.0) & (ll > 0.0) {
+        cos
+    } else {
+        1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
+    use rand::Rng;
 
     fn kinect() -> Camera {
         let s = Scene::load(scene_path("kuka")).unwrap();
         Camera::from_spec(&s.cameras[0])
+    }
+
+    /// The Kinect model a pixel at a time, as it was written before the
+    /// row passes: the reference the passes must give bit for bit.
+    fn kinect_depth_per_pixel(
+        camera: &Camera,
+        truth: &[f32],
+        albedo: Option<&[f32]>,
+        seed: u64,
+        frame: u64,
+    ) -> Vec<f32> {
+        let SensorModel::Rgbd {
+            axial_sigma_coeff,
+            min_range,
+            max_range,
+            edge_jump,
+            kinect,
+        } = &camera.sensor
+        else {
+            panic!("not a Kinect")
+        };
+        let k = camera.intrinsics;
+        let (w, h) = (k.width as usize, k.height as usize);
+        let b = kinect.projector_offset;
+        let (fbp, fb_ref, q) = (k.fx * b, kinect.reference_fx * b.abs(), kinect.disparity_step_px);
+        let point = |u: usize, v: usize| {
+            let z = truth[v * w + u];
+            [(u as f32 - k.cx) * z / k.fx, (v as f32 - k.cy) * z / k.fy, z]
+        };
+        let mut out = vec![f32::NAN; w * h];
+        for v in 0..h {
+            let tr = &truth[v * w..(v + 1) * w];
+            let mut shadow = vec![false; w];
+            let mut edge = if b > 0.0 { f32::INFINITY } else { f32::NEG_INFINITY };
+            let us: Vec<usize> = if b > 0.0 {
+                (0..w).rev().collect()
+            } else {
+                (0..w).collect()
+            };
+            for u in us {
+                let z = tr[u];
+                if z.is_finite() && z > 0.0 {
+                    let up = u as f32 - fbp / z;
+                    shadow[u] = if b > 0.0 { up >= edge } else { up <= edge };
+                    edge = if b > 0.0 { edge.min(up) } else { edge.max(up) };
+                }
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
+            for u in 0..w {
+                let z = tr[u];
+                let e: f32 = StandardNormal.sample(&mut rng);
+                if !z.is_finite() || z < *min_range || z > *max_range || shadow[u] {
+                    continue;
+                }
+                let jump = |zn: f32| !zn.is_finite() || (zn - z).abs() > *edge_jump;
+                if (u > 0 && jump(tr[u - 1]))
+                    || (u + 1 < w && jump(tr[u + 1]))
+                    || (v > 0 && jump(truth[(v - 1) * w + u]))
+                    || (v + 1 < h && jump(truth[(v + 1) * w + u]))
+                {
+                    continue;
+                }
+                if kinect.ir_min_return > 0.0 {
+                    let a = albedo.map_or(1.0, |a| a[v * w + u]);
+                    let (ul, ur) = (u.saturating_sub(1), (u + 1).min(w - 1));
+                    let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
+                    let mut cos = 1.0;
+                    if ul != ur && vu != vd {
+                        let (pl, pr, pu, pd, p) = (point(ul, v), point(ur, v), point(u, vu), point(u, vd), point(u, v));
+                        let ex = [pr[0] - pl[0], pr[1] - pl[1], pr[2] - pl[2]];
+                        let ey = [pd[0] - pu[0], pd[1] - pu[1], pd[2] - pu[2]];
+                        let n = [
+                            ex[1] * ey[2] - ex[2] * ey[1],
+                            ex[2] * ey[0] - ex[0] * ey[2],
+                            ex[0] * ey[1] - ex[1] * ey[0],
+                        ];
+                        let l = [b - p[0], -p[1], -p[2]];
+                        let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                        let ll = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+                        if nn > 0.0 && ll > 0.0 {
+                            cos = ((n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / (nn * ll)).abs();
+                        }
+                    }
+                    if a * cos < kinect.ir_min_return {
+                        continue;
+                    }
+                }
+                let mut zm = z + axial_sigma_coeff * z * z * e;
+                if q > 0.0 && fb_ref > 0.0 {
+                    let n = (fb_ref / zm / q).round();
+                    if n.is_nan() || n < 1.0 {
+                        continue;
+                    }
+                    zm = fb_ref / (n * q);
+                }
+                if zm.is_finite() && zm > 0.0 {
+                    out[v * w + u] = zm;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_row_passes_give_the_per_pixel_model_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // Image sizes with bands cut short, one-pixel rows and columns.
+        for (case, &(w, h)) in [(64u32, 37u32), (33, 16), (1, 20), (20, 1), (2, 2), (1, 1), (17, 33)]
+            .iter()
+            .enumerate()
+        {
+            for flip in [false, true] {
+                let mut cam = kinect().scaled(w, h);
+                if let SensorModel::Rgbd { kinect, edge_jump, .. } = &mut cam.sensor {
+                    if flip {
+                        kinect.projector_offset = -kinect.projector_offset;
+                    }
+                    // A jump threshold that steps between 1.0 and 1.25 meet exactly.
+                    *edge_jump = 0.25;
+                }
+                // Slanted planes with steps, holes, out-of-range patches and
+                // exact ties, and albedo around the IR threshold.
+                let truth: Vec<f32> = (0..w * h)
+                    .map(|i| {
+                        let (u, v) = ((i % w) as f32, (i / w) as f32);
+                        match rng.random_range(0..20) {
+                            0 => f32::INFINITY,
+                            1 => f32::NAN,
+                            2 => 0.1,
+                            3 => 9.0,
+                            4 => 1.0,
+                            5 => 1.25,
+                            _ => 0.8 + 0.01 * u + 0.02 * v + if (u as u32) % 7 < 3 { 0.3 } else { 0.0 },
+                        }
+                    })
+                    .collect();
+                let albedo: Vec<f32> = (0..w * h).map(|_| rng.random_range(0.0..0.3)).collect();
+                for a in [None, Some(&albedo[..])] {
+                    let want = kinect_depth_per_pixel(&cam, &truth, a, case as u64, 3);
+                    let got = kinect_depth(&cam, &truth, a, case as u64, 3).unwrap().data;
+                    let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&got), bits(&want), "{w}x{h} flipped {flip} albedo {}", a.is_some());
+                    assert!(
+                        got.iter().any(|z| z.is_finite()) || w * h < 100,
+                        "{w}x{h}: no depth at all"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
