@@ -213,26 +213,29 @@ impl<'a> AlbedoLookup<'a> {
             return 0.0;
         }
         let k = &self.k;
-        // `camera.pixel_dir_camera(u, v)`, looked up.
-        let (x, y) = match &self.dirs {
-            Some(m) => m[v * w + u],
-            None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
+        // The surface point, for the materials and the search that need it.
+        let point = || {
+            // `camera.pixel_dir_camera(u, v)`, looked up.
+            let (x, y) = match &self.dirs {
+                Some(m) => m[v * w + u],
+                None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
+            };
+            self.c2w.transform_point(Vector::new(x, y, 1.0) * z)
         };
-        let p = self.c2w.transform_point(Vector::new(x, y, 1.0) * z);
         let id = buffers.instance[v * w + u] as usize;
         let cands = &self.by_id[id];
         let item = match cands.len() {
             0 => return 0.0,
             1 => cands[0],
             _ if self.uniform[id] => cands[0],
-            _ => self.nearest(cands, p),
+            _ => self.nearest(cands, point()),
         };
         let it = &self.scene.items[item];
         let c = match &it.material {
-            Material::Wood { dark } => wood(p, *dark),
+            Material::Wood { dark } => wood(point(), *dark),
             Material::Solid(c) => *c,
             Material::Textured(t) => {
-                let (su, sv) = surface_uv(it.shape.as_typed_shape(), self.inv[item].transform_point(p));
+                let (su, sv) = surface_uv(it.shape.as_typed_shape(), self.inv[item].transform_point(point()));
                 texture(t, su, sv)
             }
         };
