@@ -312,7 +312,8 @@ pub fn kinect_depth(
     let fbp = k.fx * b;
     let fb_ref = kinect.reference_fx * b.abs();
     let q = kinect.disparity_step_px;
-    let mut out = vec![f32::NAN; w * h];
+    // Every pixel is written below (zeroed pages, no serial fill).
+    let mut out = vec![0.0f32; w * h];
     if w == 0 || h == 0 {
         return Some(DepthImage {
             width: w as u32,

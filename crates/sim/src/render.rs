@@ -285,7 +285,9 @@ impl RenderScene {
         let mut order: Vec<usize> = (0..self.items.len()).collect();
         order.sort_by(|&a, &b| culls[a].dmin.total_cmp(&culls[b].dmin));
         let inv: Vec<Pose> = self.items.iter().map(|it| it.pose.inverse()).collect();
-        let mut depth = vec![f32::INFINITY; w * h];
+        // Zeroed (untouched pages from the allocator), each row set to
+        // infinity by the thread that renders it: no serial fill of the image.
+        let mut depth = vec![0.0f32; w * h];
         let mut instance = vec![0u8; w * h];
         let mut rgb = if colour { Some(vec![0u8; w * h * 3]) } else { None };
         let fwd = c2w.rotation * Vector::Z;
@@ -380,6 +382,7 @@ impl RenderScene {
         };
         let render_row =
             |v: usize, drow: &mut [f32], irow: &mut [u8], mut crow: Option<&mut [u8]>, mut srow: Option<&mut [u8]>| {
+                drow.fill(f32::INFINITY);
                 // Candidates of this row with their pixel interval, nearest first.
                 let vf = v as f32;
                 let row_map = ideal_map.as_ref().map(|m| &m[v * w..(v + 1) * w]);
