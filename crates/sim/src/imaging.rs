@@ -113,10 +113,19 @@ pub(crate) fn round_to_u8(y: f32) -> u8 {
 /// values below 0.5 all mean "no measurement" or 0.
 #[inline]
 pub(crate) fn round_from_half(x: f32) -> Option<f32> {
-    if x >= 0.5 {
-        Some(if x < 8_388_608.0 { ((x + 0.5) as u32) as f32 } else { x })
+    (x >= 0.5).then(|| round_positive(x))
+}
+
+/// [`round_from_half`]'s value without its test: `x.round()` for every
+/// `x ≥ 0.5`, an unspecified value below (no panic), and no branch, for
+/// loops that decide with a select whether to keep it. Below 2²³, `x +
+/// 0.5` fits an `i32`.
+#[inline(always)]
+pub(crate) fn round_positive(x: f32) -> f32 {
+    if x < 8_388_608.0 {
+        ((x + 0.5) as i32) as f32
     } else {
-        None
+        x
     }
 }
 

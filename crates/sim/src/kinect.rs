@@ -356,6 +356,12 @@ pub fn kinect_depth(
             let mut shadow = vec![false; w];
             let mut e = vec![0.0f32; w];
             let mut returns = vec![true; w];
+            // The albedo of every surface where none is given: it returns fully.
+            let full = if normals && albedo.is_none() {
+                vec![1.0f32; w]
+            } else {
+                Vec::new()
+            };
             for (r, row) in band.chunks_mut(w).enumerate() {
                 let v = v0 + r;
                 let tr = &truth[v * w..(v + 1) * w];
@@ -375,7 +381,7 @@ pub fn kinect_depth(
                             z: &truth[j..j + w],
                         }
                     };
-                    let albedo_row = albedo.map(|a| &a[v * w..(v + 1) * w]);
+                    let albedo_row = albedo.map_or(&full[..], |a| &a[v * w..(v + 1) * w]);
                     ir_returns(
                         [at(vu), at(v), at(vd)],
                         vu != vd,
@@ -425,12 +431,11 @@ impl PixelModel {
         let mut ok = keep & z.is_finite() & (z >= self.min_range) & (z <= self.max_range);
         let mut zm = z + self.axial_sigma_coeff * z * z * e;
         if self.quantise {
-            // Disparity in steps, rounded as `imaging::round_from_half` (the
-            // i32 cast is the u32 one there for the values kept, from 0.5 up
-            // to 2^23); below half a step (or NaN) the rounded disparity is
-            // ≤ 0 (or NaN): no depth either way.
+            // Disparity in steps, rounded as `imaging::round_from_half`, its
+            // test a select here; below half a step (or NaN) the rounded
+            // disparity is ≤ 0 (or NaN): no depth either way.
             let t = self.fb_ref / zm / self.q;
-            let n = if t < 8_388_608.0 { ((t + 0.5) as i32) as f32 } else { t };
+            let n = crate::imaging::round_positive(t);
             let d = n * self.q;
             ok &= (t >= 0.5) & (d > 0.0);
             zm = self.fb_ref / d;
@@ -528,30 +533,23 @@ struct Neighbours<'a> {
 /// back-projections of the pixel's four neighbours, one-sided at the
 /// border; none — cos θ = 1 — in an image one pixel wide or high) and the
 /// direction to the projector at `(b, 0, 0)`. `rows` are the rows above,
-/// of and below the pixel (the row itself at the image's border). Written
+/// of and below the pixel (the row itself at the image's border), `albedo`
+/// the row's (1 where the caller gave none: `1 · cos θ` is `cos θ`). Written
 /// as a pass over the row for the compiler to vectorise; every value is
 /// computed by the same operations in the same order as for one pixel,
 /// and a NaN return (never below the threshold) counts as returned, as it
 /// did a pixel at a time.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-fn ir_returns(
-    rows: [Neighbours; 3],
-    vertical: bool,
-    b: f32,
-    albedo: Option<&[f32]>,
-    min_return: f32,
-    returns: &mut [bool],
-) {
+fn ir_returns(rows: [Neighbours; 3], vertical: bool, b: f32, albedo: &[f32], min_return: f32, returns: &mut [bool]) {
     let [up, c, down] = rows;
     let w = returns.len();
     let (cx, cy, cz) = (&c.x[..w], &c.y[..w], &c.z[..w]);
     let (ux, uy, uz) = (&up.x[..w], &up.y[..w], &up.z[..w]);
     let (dx, dy, dz) = (&down.x[..w], &down.y[..w], &down.z[..w]);
-    let albedo = albedo.map(|a| &a[..w]);
-    let albedo_at = |u: usize| albedo.map_or(1.0, |a| a[u]);
+    let a = &albedo[..w];
     if w < 2 || !vertical {
-        for (u, o) in returns.iter_mut().enumerate() {
-            *o = !(albedo_at(u) < min_return);
+        for (o, &a) in returns.iter_mut().zip(a) {
+            *o = !(a < min_return);
         }
         return;
     }
@@ -559,19 +557,11 @@ fn ir_returns(
     let at = |u: usize, ul: usize, ur: usize| {
         let ex = [cx[ur] - cx[ul], cy[ur] - cy[ul], cz[ur] - cz[ul]];
         let ey = [dx[u] - ux[u], dy[u] - uy[u], dz[u] - uz[u]];
-        !(albedo_at(u) * cos_to_projector(ex, ey, [cx[u], cy[u], cz[u]], b) < min_return)
+        !(a[u] * cos_to_projector(ex, ey, [cx[u], cy[u], cz[u]], b) < min_return)
     };
     returns[0] = at(0, 0, 1);
     returns[w - 1] = at(w - 1, w - 2, w - 1);
     // The same for the pixels between, without a call per pixel.
-    let ones;
-    let a = match albedo {
-        Some(a) => a,
-        None => {
-            ones = vec![1.0; w];
-            &ones[..]
-        }
-    };
     for u in 1..w - 1 {
         let ex = [cx[u + 1] - cx[u - 1], cy[u + 1] - cy[u - 1], cz[u + 1] - cz[u - 1]];
         let ey = [dx[u] - ux[u], dy[u] - uy[u], dz[u] - uz[u]];
