@@ -186,22 +186,26 @@ impl RenderScene {
         }
     }
 
-    /// Whether the ray from `p` towards the light hits any item (or
-    /// occluder) whose axis-aligned box `boxes` it crosses.
-    fn in_shadow<'b>(&self, p: Vector, boxes: impl IntoIterator<Item = &'b (usize, [f32; 3], [f32; 3])>) -> bool {
+    /// Whether the ray from `p` towards the light hits any of the
+    /// `casters` whose box it crosses. `own`, the item `p` lies on, is
+    /// passed over when its shape is convex: a ray leaving a convex shape's
+    /// surface on its lit side (the point offset along the outward normal,
+    /// towards a light with `n·light > 0`) runs outside the shape's
+    /// supporting plane there and cannot meet it again.
+    fn in_shadow<'b>(&self, p: Vector, casters: impl IntoIterator<Item = &'b Caster>, own: Option<usize>) -> bool {
         let ray = Ray::new(p, self.light);
-        for &(k, mn, mx) in boxes {
-            if !ray_hits_box(p, self.light, mn, mx) {
+        for c in casters {
+            if own == Some(c.k) || !ray_hits_box(p, self.light, c.mn, c.mx) {
                 continue;
             }
-            let it = if k < self.items.len() {
-                &self.items[k]
+            let it = if c.k < self.items.len() {
+                &self.items[c.k]
             } else {
-                &self.occluders[k - self.items.len()]
+                &self.occluders[c.k - self.items.len()]
             };
-            let local = ray.transform_by(&it.pose.inverse());
+            let local = ray.transform_by(&c.inv);
             let hit = match it.shape.as_typed_shape() {
-                TypedShape::Cylinder(c) => ray_cylinder(&local, c.half_height, c.radius, f32::MAX).is_some(),
+                TypedShape::Cylinder(cyl) => ray_cylinder(&local, cyl.half_height, cyl.radius, f32::MAX).is_some(),
                 _ => it.shape.intersects_local_ray(&local, f32::MAX),
             };
             if hit {
@@ -300,33 +304,40 @@ impl RenderScene {
         let ideal_shading = self.ideal_shading();
         // Boxes of the shadow casters (items, then occluders), for the
         // shadow rays' cheap rejection.
-        let shadow_boxes: Vec<(usize, [f32; 3], [f32; 3])> = if self.shadows && colour {
+        let shadow_boxes: Vec<Caster> = if self.shadows && colour {
             self.items
                 .iter()
                 .chain(&self.occluders)
                 .enumerate()
                 .map(|(k, it)| {
                     let a = it.shape.compute_aabb(&it.pose);
-                    (k, a.mins.to_array(), a.maxs.to_array())
+                    Caster {
+                        k,
+                        mn: a.mins.to_array(),
+                        mx: a.maxs.to_array(),
+                        inv: it.pose.inverse(),
+                    }
                 })
                 .collect()
         } else {
             Vec::new()
         };
+        // The items whose own shadow rays may pass them over (`in_shadow`).
+        let convex: Vec<bool> = self.items.iter().map(|it| it.shape.is_convex()).collect();
         // Only the items of this scene shadow the static layer under it.
-        let over_boxes: Vec<(usize, [f32; 3], [f32; 3])> = shadow_boxes
+        let over_boxes: Vec<Caster> = shadow_boxes
             .iter()
-            .copied()
-            .filter(|b| b.0 < self.items.len())
+            .filter(|b| b.k < self.items.len())
+            .cloned()
             .collect();
         // Their union, grown by a millimetre: a shadow ray that misses it
         // misses every one of them (the margin dwarfs the slab test's
         // rounding), so most static pixels are settled by one slab test.
         let over_union = over_boxes.iter().fold(None, |u: Option<([f32; 3], [f32; 3])>, b| {
-            let (mut mn, mut mx) = u.unwrap_or((b.1, b.2));
+            let (mut mn, mut mx) = u.unwrap_or((b.mn, b.mx));
             for a in 0..3 {
-                mn[a] = mn[a].min(b.1[a]);
-                mx[a] = mx[a].max(b.2[a]);
+                mn[a] = mn[a].min(b.mn[a]);
+                mx[a] = mx[a].max(b.mx[a]);
             }
             Some((mn, mx))
         });
@@ -341,8 +352,8 @@ impl RenderScene {
                 let low = shadow_reach(b, camera, ideal_map.as_deref(), self.light);
                 over_boxes
                     .iter()
-                    .map(|&(_, mn, mx)| {
-                        let corners = box_corners(mn, mx);
+                    .map(|b| {
+                        let corners = box_corners(b.mn, b.mx);
                         let everywhere = Cull {
                             hull: None,
                             rows: (i32::MIN, i32::MAX),
@@ -380,202 +391,218 @@ impl RenderScene {
             }
             _ => Vec::new(),
         };
-        let render_row =
-            |v: usize, drow: &mut [f32], irow: &mut [u8], mut crow: Option<&mut [u8]>, mut srow: Option<&mut [u8]>| {
-                drow.fill(f32::INFINITY);
-                // Candidates of this row with their pixel interval, nearest first.
-                let vf = v as f32;
-                let row_map = ideal_map.as_ref().map(|m| &m[v * w..(v + 1) * w]);
-                // The band of ideal rows this image row's rays cross.
-                let (vlo, vhi) = match row_map {
-                    None => (vf, vf),
-                    Some(r) => r
-                        .iter()
-                        .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1))),
-                };
-                // The pixel interval of a cull's hull on this row (a pixel of
-                // margin), `None` if the row misses it.
-                let interval = |c: &Cull| -> Option<(f32, f32)> {
-                    if row_map.is_none() {
-                        if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
-                            return None;
-                        }
-                    } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
+        let render_row = |v: usize,
+                          drow: &mut [f32],
+                          irow: &mut [u8],
+                          mut crow: Option<&mut [u8]>,
+                          mut srow: Option<&mut [u8]>| {
+            drow.fill(f32::INFINITY);
+            // Candidates of this row with their pixel interval, nearest first.
+            let vf = v as f32;
+            let row_map = ideal_map.as_ref().map(|m| &m[v * w..(v + 1) * w]);
+            // The band of ideal rows this image row's rays cross.
+            let (vlo, vhi) = match row_map {
+                None => (vf, vf),
+                Some(r) => r
+                    .iter()
+                    .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1))),
+            };
+            // The pixel interval of a cull's hull on this row (a pixel of
+            // margin), `None` if the row misses it.
+            let interval = |c: &Cull| -> Option<(f32, f32)> {
+                if row_map.is_none() {
+                    if (v as i32) < c.rows.0 || (v as i32) > c.rows.1 {
                         return None;
                     }
-                    let (u0, u1) = match &c.hull {
-                        None => (f32::MIN, f32::MAX),
-                        Some(hull) if hull.is_empty() => return None,
-                        Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
-                        Some(hull) => hull_band_interval(hull, vlo, vhi)?,
-                    };
-                    Some((u0 - 1.0, u1 + 1.0))
+                } else if vhi.ceil() < c.rows.0 as f32 || vlo.floor() > c.rows.1 as f32 {
+                    return None;
+                }
+                let (u0, u1) = match &c.hull {
+                    None => (f32::MIN, f32::MAX),
+                    Some(hull) if hull.is_empty() => return None,
+                    Some(hull) if row_map.is_none() => hull_row_interval(hull, vf)?,
+                    Some(hull) => hull_band_interval(hull, vlo, vhi)?,
                 };
-                let cands: Vec<(usize, f32, f32, f32)> = order
+                Some((u0 - 1.0, u1 + 1.0))
+            };
+            let cands: Vec<(usize, f32, f32, f32)> = order
+                .iter()
+                .filter_map(|&i| interval(&culls[i]).map(|(u0, u1)| (i, u0, u1, culls[i].dmin)))
+                .collect();
+            // The moving items that may shadow this row's static pixels,
+            // with their pixel interval.
+            let shadow_cands: Vec<(usize, f32, f32)> = shadow_culls
+                .iter()
+                .enumerate()
+                .filter_map(|(j, c)| interval(c).map(|(u0, u1)| (j, u0, u1)))
+                .collect();
+            // All those intervals as disjoint spans, left to right: a
+            // pixel lies in one of them if and only if it lies in one of
+            // the intervals.
+            let spans = IntervalUnion::of(
+                cands
                     .iter()
-                    .filter_map(|&i| interval(&culls[i]).map(|(u0, u1)| (i, u0, u1, culls[i].dmin)))
-                    .collect();
-                // The moving items that may shadow this row's static pixels,
-                // with their pixel interval.
-                let shadow_cands: Vec<(usize, f32, f32)> = shadow_culls
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(j, c)| interval(c).map(|(u0, u1)| (j, u0, u1)))
-                    .collect();
-                // World ray direction of pixel (u, v) is base + u·step (unnormalised).
-                let ray_base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
-                let step = col_x / k.fx;
-                for u in 0..w {
-                    // A pixel that no item's interval covers, nor any
-                    // shadow's, shows the static layer (or nothing) as it is:
-                    // what the ray cast below would give, without casting.
-                    let ufi = row_map.map_or(u as f32, |r| r[u].0);
-                    let covers = |a: f32, b: f32| ufi >= a && ufi <= b;
-                    if !cands.iter().any(|c| covers(c.1, c.2)) && !shadow_cands.iter().any(|c| covers(c.1, c.2)) {
-                        let i = v * w + u;
-                        match base.filter(|b| b.depth[i].is_finite()) {
-                            Some(b) => {
-                                drow[u] = b.depth[i];
-                                irow[u] = b.instance[i];
-                                if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
-                                    c[3 * u..3 * u + 3].copy_from_slice(&bc[3 * i..3 * i + 3]);
-                                    if let (Some(sr), Some(sh)) = (srow.as_deref_mut(), b.shadow_rgb.as_ref()) {
-                                        sr[3 * u..3 * u + 3].copy_from_slice(&sh[3 * i..3 * i + 3]);
-                                    }
-                                }
-                            }
-                            None => {
-                                if let Some(c) = crow.as_deref_mut() {
-                                    c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
-                                    if let Some(sr) = srow.as_deref_mut() {
-                                        sr[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
-                                    }
+                    .map(|c| (c.1, c.2))
+                    .chain(shadow_cands.iter().map(|c| (c.1, c.2))),
+            );
+            let mut next_span = 0;
+            // World ray direction of pixel (u, v) is base + u·step (unnormalised).
+            let ray_base = fwd + col_y * ((vf - k.cy) / k.fy) - col_x * (k.cx / k.fx);
+            let step = col_x / k.fx;
+            for u in 0..w {
+                // A pixel that no item's interval covers, nor any
+                // shadow's, shows the static layer (or nothing) as it is:
+                // what the ray cast below would give, without casting.
+                let covered = match row_map {
+                    // u rises along the row: the spans are passed in turn.
+                    None => spans.covers_rising(u as f32, &mut next_span),
+                    Some(r) => spans.covers(r[u].0),
+                };
+                if !covered {
+                    let i = v * w + u;
+                    match base.filter(|b| b.depth[i].is_finite()) {
+                        Some(b) => {
+                            drow[u] = b.depth[i];
+                            irow[u] = b.instance[i];
+                            if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
+                                c[3 * u..3 * u + 3].copy_from_slice(&bc[3 * i..3 * i + 3]);
+                                if let (Some(sr), Some(sh)) = (srow.as_deref_mut(), b.shadow_rgb.as_ref()) {
+                                    sr[3 * u..3 * u + 3].copy_from_slice(&sh[3 * i..3 * i + 3]);
                                 }
                             }
                         }
+                        None => {
+                            if let Some(c) = crow.as_deref_mut() {
+                                c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                                if let Some(sr) = srow.as_deref_mut() {
+                                    sr[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                                }
+                            }
+                        }
+                    }
+                    continue;
+                }
+                let (uf, dir) = match row_map {
+                    None => {
+                        let uf = u as f32;
+                        (uf, (ray_base + step * uf).normalize())
+                    }
+                    Some(r) => {
+                        let (ui, vi) = r[u];
+                        let d = fwd + col_x * ((ui - k.cx) / k.fx) + col_y * ((vi - k.cy) / k.fy);
+                        (ui, d.normalize())
+                    }
+                };
+                let ray = Ray::new(eye, dir);
+                let mut best_t = f32::MAX;
+                let mut best: Option<(usize, Vector)> = None;
+                // The static layer's hit at this pixel bounds the search.
+                let under = base.filter(|b| b.depth[v * w + u].is_finite()).map(|_| v * w + u);
+                if let (Some(b), Some(i)) = (base, under) {
+                    best_t = b.depth[i] / dir.dot(fwd);
+                }
+                for &(i, u0, u1, dmin) in &cands {
+                    if dmin >= best_t {
+                        break;
+                    }
+                    if uf < u0 || uf > u1 {
                         continue;
                     }
-                    let (uf, dir) = match row_map {
-                        None => {
-                            let uf = u as f32;
-                            (uf, (ray_base + step * uf).normalize())
+                    let local = ray.transform_by(&inv[i]);
+                    let shape = &self.items[i].shape;
+                    if let TypedShape::Cylinder(c) = shape.as_typed_shape() {
+                        // parry's cylinder cast is GJK-based; the analytic
+                        // intersection of the same cylinder is several times faster.
+                        if let Some((toi, n)) = ray_cylinder(&local, c.half_height, c.radius, best_t) {
+                            best_t = toi;
+                            best = Some((i, n));
                         }
-                        Some(r) => {
-                            let (ui, vi) = r[u];
-                            let d = fwd + col_x * ((ui - k.cx) / k.fx) + col_y * ((vi - k.cy) / k.fy);
-                            (ui, d.normalize())
-                        }
-                    };
-                    let ray = Ray::new(eye, dir);
-                    let mut best_t = f32::MAX;
-                    let mut best: Option<(usize, Vector)> = None;
-                    // The static layer's hit at this pixel bounds the search.
-                    let under = base.filter(|b| b.depth[v * w + u].is_finite()).map(|_| v * w + u);
-                    if let (Some(b), Some(i)) = (base, under) {
-                        best_t = b.depth[i] / dir.dot(fwd);
-                    }
-                    for &(i, u0, u1, dmin) in &cands {
-                        if dmin >= best_t {
-                            break;
-                        }
-                        if uf < u0 || uf > u1 {
-                            continue;
-                        }
-                        let local = ray.transform_by(&inv[i]);
-                        let shape = &self.items[i].shape;
-                        if let TypedShape::Cylinder(c) = shape.as_typed_shape() {
-                            // parry's cylinder cast is GJK-based; the analytic
-                            // intersection of the same cylinder is several times faster.
-                            if let Some((toi, n)) = ray_cylinder(&local, c.half_height, c.radius, best_t) {
-                                best_t = toi;
-                                best = Some((i, n));
-                            }
-                        } else if want_colour {
-                            if let Some(hit) = shape.cast_local_ray_and_get_normal(&local, best_t, true) {
-                                if hit.time_of_impact < best_t {
-                                    best_t = hit.time_of_impact;
-                                    best = Some((i, hit.normal));
-                                }
-                            }
-                        } else if let Some(toi) = shape.cast_local_ray(&local, best_t, true) {
-                            if toi < best_t {
-                                best_t = toi;
-                                best = Some((i, Vector::ZERO));
+                    } else if want_colour {
+                        if let Some(hit) = shape.cast_local_ray_and_get_normal(&local, best_t, true) {
+                            if hit.time_of_impact < best_t {
+                                best_t = hit.time_of_impact;
+                                best = Some((i, hit.normal));
                             }
                         }
-                    }
-                    if let Some((i, n_local)) = best {
-                        drow[u] = best_t * dir.dot(fwd);
-                        irow[u] = instance_id(self.items[i].role);
-                        if let Some(c) = crow.as_deref_mut() {
-                            let p_world = eye + dir * best_t;
-                            let p_local = inv[i].transform_point(p_world);
-                            let n_world = self.items[i].pose.rotation * n_local;
-                            let albedo = self.albedo(i, p_local, p_world);
-                            let lambert = n_world.dot(self.light).max(0.0);
-                            if ideal_shading {
-                                let shade = self.ambient + (1.0 - self.ambient) * lambert;
-                                for ch in 0..3 {
-                                    c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
-                                }
-                            } else {
-                                let lit = lambert > 0.0
-                                    && !(self.shadows && self.in_shadow(p_world + n_world * 1e-4, &shadow_boxes));
-                                let (diffuse, spec) = if lit {
-                                    let g = self.specular_of(self.items[i].role);
-                                    let h = (self.light - dir).normalize();
-                                    let s = if g.strength > 0.0 {
-                                        g.strength * n_world.dot(h).max(0.0).powf(g.shininess)
-                                    } else {
-                                        0.0
-                                    };
-                                    ((1.0 - self.ambient) * lambert * self.intensity, s * self.intensity)
-                                } else {
-                                    (0.0, 0.0)
-                                };
-                                for ch in 0..3 {
-                                    let v = albedo[ch] * (self.ambient + diffuse) + spec;
-                                    c[3 * u + ch] = (v * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
-                                }
-                                if let Some(sr) = srow.as_deref_mut() {
-                                    for ch in 0..3 {
-                                        sr[3 * u + ch] =
-                                            (albedo[ch] * self.ambient * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
-                                    }
-                                }
-                            }
-                        }
-                    } else if let (Some(b), Some(i)) = (base, under) {
-                        drow[u] = b.depth[i];
-                        irow[u] = b.instance[i];
-                        if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
-                            // A moving item between this static point and the light shadows it.
-                            let shadowed = match b.shadow_rgb.as_ref() {
-                                Some(sh) if shadow_cands.iter().any(|c| uf >= c.1 && uf <= c.2) => {
-                                    let p = eye + dir * (b.depth[i] / dir.dot(fwd)) + self.light * 1e-4;
-                                    let near = over_union.is_some_and(|(mn, mx)| ray_hits_box(p, self.light, mn, mx));
-                                    let boxes = shadow_cands
-                                        .iter()
-                                        .filter(|c| uf >= c.1 && uf <= c.2)
-                                        .map(|c| &over_boxes[c.0]);
-                                    (near && self.in_shadow(p, boxes)).then_some(sh)
-                                }
-                                _ => None,
-                            };
-                            let src = shadowed.unwrap_or(bc);
-                            c[3 * u..3 * u + 3].copy_from_slice(&src[3 * i..3 * i + 3]);
-                            if let (Some(sr), Some(sh)) = (srow.as_deref_mut(), b.shadow_rgb.as_ref()) {
-                                sr[3 * u..3 * u + 3].copy_from_slice(&sh[3 * i..3 * i + 3]);
-                            }
-                        }
-                    } else if let Some(c) = crow.as_deref_mut() {
-                        c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
-                        if let Some(sr) = srow.as_deref_mut() {
-                            sr[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                    } else if let Some(toi) = shape.cast_local_ray(&local, best_t, true) {
+                        if toi < best_t {
+                            best_t = toi;
+                            best = Some((i, Vector::ZERO));
                         }
                     }
                 }
-            };
+                if let Some((i, n_local)) = best {
+                    drow[u] = best_t * dir.dot(fwd);
+                    irow[u] = instance_id(self.items[i].role);
+                    if let Some(c) = crow.as_deref_mut() {
+                        let p_world = eye + dir * best_t;
+                        let p_local = inv[i].transform_point(p_world);
+                        let n_world = self.items[i].pose.rotation * n_local;
+                        let albedo = self.albedo(i, p_local, p_world);
+                        let lambert = n_world.dot(self.light).max(0.0);
+                        if ideal_shading {
+                            let shade = self.ambient + (1.0 - self.ambient) * lambert;
+                            for ch in 0..3 {
+                                c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                            }
+                        } else {
+                            let lit = lambert > 0.0
+                                && !(self.shadows
+                                    && self.in_shadow(p_world + n_world * 1e-4, &shadow_boxes, convex[i].then_some(i)));
+                            let (diffuse, spec) = if lit {
+                                let g = self.specular_of(self.items[i].role);
+                                let h = (self.light - dir).normalize();
+                                let s = if g.strength > 0.0 {
+                                    g.strength * n_world.dot(h).max(0.0).powf(g.shininess)
+                                } else {
+                                    0.0
+                                };
+                                ((1.0 - self.ambient) * lambert * self.intensity, s * self.intensity)
+                            } else {
+                                (0.0, 0.0)
+                            };
+                            for ch in 0..3 {
+                                let v = albedo[ch] * (self.ambient + diffuse) + spec;
+                                c[3 * u + ch] = (v * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                            }
+                            if let Some(sr) = srow.as_deref_mut() {
+                                for ch in 0..3 {
+                                    sr[3 * u + ch] = (albedo[ch] * self.ambient * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                                }
+                            }
+                        }
+                    }
+                } else if let (Some(b), Some(i)) = (base, under) {
+                    drow[u] = b.depth[i];
+                    irow[u] = b.instance[i];
+                    if let (Some(c), Some(bc)) = (crow.as_deref_mut(), b.rgb.as_ref()) {
+                        // A moving item between this static point and the light shadows it.
+                        let shadowed = match b.shadow_rgb.as_ref() {
+                            Some(sh) if shadow_cands.iter().any(|c| uf >= c.1 && uf <= c.2) => {
+                                let p = eye + dir * (b.depth[i] / dir.dot(fwd)) + self.light * 1e-4;
+                                let near = over_union.is_some_and(|(mn, mx)| ray_hits_box(p, self.light, mn, mx));
+                                let boxes = shadow_cands
+                                    .iter()
+                                    .filter(|c| uf >= c.1 && uf <= c.2)
+                                    .map(|c| &over_boxes[c.0]);
+                                (near && self.in_shadow(p, boxes, None)).then_some(sh)
+                            }
+                            _ => None,
+                        };
+                        let src = shadowed.unwrap_or(bc);
+                        c[3 * u..3 * u + 3].copy_from_slice(&src[3 * i..3 * i + 3]);
+                        if let (Some(sr), Some(sh)) = (srow.as_deref_mut(), b.shadow_rgb.as_ref()) {
+                            sr[3 * u..3 * u + 3].copy_from_slice(&sh[3 * i..3 * i + 3]);
+                        }
+                    }
+                } else if let Some(c) = crow.as_deref_mut() {
+                    c[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                    if let Some(sr) = srow.as_deref_mut() {
+                        sr[3 * u..3 * u + 3].copy_from_slice(&BACKGROUND);
+                    }
+                }
+            }
+        };
         let mut shadow_rgb = (colour && self.shadows).then(|| vec![0u8; w * h * 3]);
         match (rgb.as_mut(), shadow_rgb.as_mut()) {
             (Some(rgb), Some(sh)) => depth
@@ -732,6 +759,58 @@ fn shadow_reach(
         }
     }
     Some(camera.eye().dot(light) + m)
+}
+
+/// The union of closed intervals `[a, b]` as disjoint closed spans in
+/// increasing order (intervals with a NaN end, which cover nothing, left
+/// out): a point lies in the union exactly when it lies in one of the
+/// intervals, tested against a row's few spans instead of its every item.
+#[derive(Debug, PartialEq)]
+struct IntervalUnion(Vec<(f32, f32)>);
+
+impl IntervalUnion {
+    fn of(intervals: impl IntoIterator<Item = (f32, f32)>) -> IntervalUnion {
+        let mut v: Vec<(f32, f32)> = intervals.into_iter().filter(|(a, b)| a <= b).collect();
+        v.sort_by(|p, q| p.0.total_cmp(&q.0));
+        let mut spans: Vec<(f32, f32)> = Vec::with_capacity(v.len());
+        for (a, b) in v {
+            match spans.last_mut() {
+                Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                _ => spans.push((a, b)),
+            }
+        }
+        IntervalUnion(spans)
+    }
+
+    /// Whether `x` lies in the union.
+    #[inline]
+    fn covers(&self, x: f32) -> bool {
+        self.0.iter().any(|&(a, b)| x >= a && x <= b)
+    }
+
+    /// [`Self::covers`] for points that never decrease from call to call
+    /// (`next`, starting at 0, keeps the first span that may still cover one).
+    #[inline]
+    fn covers_rising(&self, x: f32, next: &mut usize) -> bool {
+        while let Some(&(_, b)) = self.0.get(*next) {
+            if x <= b {
+                return x >= self.0[*next].0;
+            }
+            *next += 1;
+        }
+        false
+    }
+}
+
+/// A shadow caster of one render: its index (the items, then the
+/// occluders), its world box `[mn, mx]` for the slab test, and its inverse
+/// pose, made once per render rather than per shadow ray.
+#[derive(Clone)]
+struct Caster {
+    k: usize,
+    mn: [f32; 3],
+    mx: [f32; 3],
+    inv: Pose,
 }
 
 /// The eight corners of the box `[mn, mx]`.
@@ -1006,6 +1085,36 @@ mod tests {
 
     pub(super) fn no_shadow_culling() -> bool {
         NO_SHADOW_CULLING.with(|c| c.get())
+    }
+
+    /// A point lies in an [`IntervalUnion`] exactly when it lies in one of
+    /// its intervals, whether asked at random or left to right.
+    #[test]
+    fn an_interval_union_covers_what_its_intervals_cover() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for case in 0..500 {
+            let n = rng.random_range(0..7);
+            let mut iv: Vec<(f32, f32)> = (0..n)
+                .map(|_| {
+                    let a = rng.random_range(-5.0f32..45.0).round() / 2.0;
+                    (a, a + rng.random_range(-2.0f32..12.0).round() / 2.0)
+                })
+                .collect();
+            if case % 50 == 0 {
+                iv.push((f32::NAN, 3.0));
+                iv.push((f32::MIN, f32::MAX));
+            }
+            let union = IntervalUnion::of(iv.iter().copied());
+            assert!(union.0.windows(2).all(|p| p[0].1 < p[1].0), "{iv:?} gave {union:?}");
+            let mut next = 0;
+            for k in -20..100 {
+                let x = k as f32 / 4.0;
+                let want = iv.iter().any(|&(a, b)| x >= a && x <= b);
+                assert_eq!(union.covers(x), want, "{x} in {iv:?}");
+                assert_eq!(union.covers_rising(x, &mut next), want, "{x} in {iv:?}, left to right");
+            }
+        }
     }
 
     /// The static layer's pixels that a moving item shadows are the same
