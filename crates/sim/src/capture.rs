@@ -489,7 +489,7 @@ impl<'c> StaticLayers<'c> {
 
     fn render_scene(&mut self, rig: &Rig, moving: &RenderScene, cam: &Camera, colour: bool) -> RenderBuffers {
         let base = self.layer(rig, cam, colour);
-        moving.render_over(cam, colour, &base)
+        moving.render_frame_over(cam, colour, &base)
     }
 
     /// A video frame: [`Self::render`], averaged over the camera's motion

@@ -222,7 +222,7 @@ impl RenderScene {
 
     /// Renders depth and instance ids, and colour if `colour` is set.
     pub fn render(&self, camera: &Camera, colour: bool) -> RenderBuffers {
-        self.render_impl(camera, colour, None)
+        self.render_impl(camera, colour, None, true)
     }
 
     /// Renders this scene's items over `base`, a render of other items that
@@ -237,10 +237,31 @@ impl RenderScene {
             base.width == k.width && base.height == k.height && (!colour || base.rgb.is_some()),
             "render_over: the base render must be from the same camera, with colour if colour is asked for"
         );
-        self.render_impl(camera, colour, Some(base))
+        self.render_impl(camera, colour, Some(base), true)
     }
 
-    fn render_impl(&self, camera: &Camera, colour: bool, base: Option<&RenderBuffers>) -> RenderBuffers {
+    /// [`Self::render_over`] for a frame that is not itself a base of
+    /// other renders: the same depth, instance ids and colour, without the
+    /// in-shadow colour ([`RenderBuffers::shadow_rgb`] is `None`), which only
+    /// a base needs.
+    pub fn render_frame_over(&self, camera: &Camera, colour: bool, base: &RenderBuffers) -> RenderBuffers {
+        let k = &camera.intrinsics;
+        assert!(
+            base.width == k.width && base.height == k.height && (!colour || base.rgb.is_some()),
+            "render_frame_over: the base render must be from the same camera, with colour if colour is asked for"
+        );
+        self.render_impl(camera, colour, Some(base), false)
+    }
+
+    /// The render; `shadow_layer`: with [`RenderBuffers::shadow_rgb`] (if
+    /// colour and shadows are rendered).
+    fn render_impl(
+        &self,
+        camera: &Camera,
+        colour: bool,
+        base: Option<&RenderBuffers>,
+        shadow_layer: bool,
+    ) -> RenderBuffers {
         let w = camera.intrinsics.width as usize;
         let h = camera.intrinsics.height as usize;
         let c2w = camera.camera_to_world;
@@ -543,7 +564,9 @@ impl RenderScene {
                         if ideal_shading {
                             let shade = self.ambient + (1.0 - self.ambient) * lambert;
                             for ch in 0..3 {
-                                c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                                // `as u8` truncates and saturates (NaN to 0):
+                                // what clamping to [0, 255] first gives.
+                                c[3 * u + ch] = (albedo[ch] * shade * 255.0 + 0.5) as u8;
                             }
                         } else {
                             let lit = lambert > 0.0
@@ -563,11 +586,11 @@ impl RenderScene {
                             };
                             for ch in 0..3 {
                                 let v = albedo[ch] * (self.ambient + diffuse) + spec;
-                                c[3 * u + ch] = (v * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                                c[3 * u + ch] = (v * 255.0 + 0.5) as u8;
                             }
                             if let Some(sr) = srow.as_deref_mut() {
                                 for ch in 0..3 {
-                                    sr[3 * u + ch] = (albedo[ch] * self.ambient * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+                                    sr[3 * u + ch] = (albedo[ch] * self.ambient * 255.0 + 0.5) as u8;
                                 }
                             }
                         }
@@ -603,7 +626,7 @@ impl RenderScene {
                 }
             }
         };
-        let mut shadow_rgb = (colour && self.shadows).then(|| vec![0u8; w * h * 3]);
+        let mut shadow_rgb = (colour && self.shadows && shadow_layer).then(|| vec![0u8; w * h * 3]);
         match (rgb.as_mut(), shadow_rgb.as_mut()) {
             (Some(rgb), Some(sh)) => depth
                 .par_chunks_mut(w)
@@ -1269,6 +1292,15 @@ mod tests {
                     over.instance.iter().any(|&i| i == instance_id(Role::Object(0))),
                     "{scene}: the object shows"
                 );
+                // A frame that is no base: the same images, no in-shadow colour.
+                let frame = moving.render_frame_over(&cam, true, &base);
+                assert_eq!(
+                    (&frame.instance, bits(&frame.depth)),
+                    (&over.instance, bits(&over.depth))
+                );
+                assert_eq!(frame.rgb.as_ref(), Some(&b), "{scene}");
+                assert_eq!(frame.shadow_rgb, None);
+                assert_eq!(over.shadow_rgb.is_some(), sensors == Sensors::Realistic, "{scene}");
             }
         }
     }
