@@ -421,8 +421,11 @@ struct KdTree {
 }
 
 impl KdTree {
+    /// The tree of `points` (at most `u32::MAX` of them, which
+    /// [`Self::nearest`]'s indices hold).
     fn new(mut points: Vec<[f64; 3]>) -> KdTree {
         let n = points.len();
+        assert!(u32::try_from(n).is_ok(), "KdTree: {n} points, more than u32::MAX");
         let mut axis = vec![0u8; n];
         fn build(p: &mut [[f64; 3]], ax: &mut [u8], depth: usize) {
             if p.len() <= 1 {
@@ -453,10 +456,58 @@ impl KdTree {
     }
 
     /// Squared distance to the nearest point within `sqrt(best)`, or `best`.
+    ///
+    /// A depth-first search with a stack of its own instead of recursion,
+    /// in the recursion's order: a node, then its near side whole, then its
+    /// far side if the splitting plane is nearer than the best found by then
+    /// (so the same point wins a tie).
     fn nearest(&self, q: [f64; 3], mut best: f64) -> (f64, Option<usize>) {
         let mut arg = None;
-        self.search(0, self.points.len(), q, &mut best, &mut arg);
-        (best, arg)
+        // The far sides [lo, hi) still to search, each with the squared
+        // distance to its splitting plane, which must be below the best
+        // when it is reached. One is pending per level of the path down, and
+        // a tree of at most u32::MAX points ([`KdTree::new`]) is at most 33
+        // levels deep.
+        let mut stack = [(0u32, 0u32, 0.0f64); 40];
+        let mut top = 0;
+        let (mut lo, mut hi) = (0, self.points.len());
+        loop {
+            // Down the near sides, leaving each far side on the stack.
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                let p = self.points[mid];
+                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                if d2 < best {
+                    best = d2;
+                    arg = Some(mid);
+                }
+                if hi - lo == 1 {
+                    break;
+                }
+                let a = self.axis[mid] as usize;
+                let diff = q[a] - p[a];
+                let (near, far) = if diff < 0.0 {
+                    ((lo, mid), (mid + 1, hi))
+                } else {
+                    ((mid + 1, hi), (lo, mid))
+                };
+                stack[top] = (far.0 as u32, far.1 as u32, diff * diff);
+                top += 1;
+                (lo, hi) = near;
+            }
+            // The latest far side whose plane is nearer than the best.
+            loop {
+                if top == 0 {
+                    return (best, arg);
+                }
+                top -= 1;
+                let (l, h, gate) = stack[top];
+                if gate < best {
+                    (lo, hi) = (l as usize, h as usize);
+                    break;
+                }
+            }
+        }
     }
 
     /// Indices of the points within `sqrt(r2)` of `q`.
@@ -483,33 +534,6 @@ impl KdTree {
         }
         if diff >= 0.0 || diff * diff <= r2 {
             self.collect(mid + 1, hi, q, r2, out);
-        }
-    }
-
-    fn search(&self, lo: usize, hi: usize, q: [f64; 3], best: &mut f64, arg: &mut Option<usize>) {
-        if lo >= hi {
-            return;
-        }
-        let mid = lo + (hi - lo) / 2;
-        let p = self.points[mid];
-        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-        if d2 < *best {
-            *best = d2;
-            *arg = Some(mid);
-        }
-        if hi - lo == 1 {
-            return;
-        }
-        let a = self.axis[mid] as usize;
-        let diff = q[a] - p[a];
-        let (near, far) = if diff < 0.0 {
-            ((lo, mid), (mid + 1, hi))
-        } else {
-            ((mid + 1, hi), (lo, mid))
-        };
-        self.search(near.0, near.1, q, best, arg);
-        if diff * diff < *best {
-            self.search(far.0, far.1, q, best, arg);
         }
     }
 }
@@ -1231,6 +1255,68 @@ pub fn track_cloud(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The search in recursion, as [`KdTree::nearest`] was written first.
+    fn nearest_by_recursion(t: &KdTree, q: [f64; 3], mut best: f64) -> (f64, Option<usize>) {
+        fn search(t: &KdTree, lo: usize, hi: usize, q: [f64; 3], best: &mut f64, arg: &mut Option<usize>) {
+            if lo >= hi {
+                return;
+            }
+            let mid = lo + (hi - lo) / 2;
+            let p = t.points[mid];
+            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+            if d2 < *best {
+                *best = d2;
+                *arg = Some(mid);
+            }
+            if hi - lo == 1 {
+                return;
+            }
+            let a = t.axis[mid] as usize;
+            let diff = q[a] - p[a];
+            let (near, far) = if diff < 0.0 {
+                ((lo, mid), (mid + 1, hi))
+            } else {
+                ((mid + 1, hi), (lo, mid))
+            };
+            search(t, near.0, near.1, q, best, arg);
+            if diff * diff < *best {
+                search(t, far.0, far.1, q, best, arg);
+            }
+        }
+        let mut arg = None;
+        search(t, 0, t.points.len(), q, &mut best, &mut arg);
+        (best, arg)
+    }
+
+    /// The search with a stack of its own finds what the recursion finds,
+    /// the same point of a tie included (points on a coarse grid, each twice,
+    /// queries on and between them), within any bound.
+    #[test]
+    fn kd_tree_search_without_recursion_finds_what_recursion_finds() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for n in [0usize, 1, 2, 3, 7, 64, 1000] {
+            // Each point twice (a tie for every query), on a coarse grid.
+            let pts: Vec<[f64; 3]> = (0..n.div_ceil(2))
+                .map(|_| [(); 3].map(|_| f64::from(rng.random_range(0..6u8)) / 4.0))
+                .flat_map(|p| [p, p])
+                .take(n)
+                .collect();
+            let tree = KdTree::new(pts);
+            for _ in 0..300 {
+                let q = [(); 3].map(|_| f64::from(rng.random_range(-2..14i8)) / 8.0);
+                for bound in [f64::INFINITY, 0.05, 0.0, f64::NAN] {
+                    let (a, b) = (tree.nearest(q, bound), nearest_by_recursion(&tree, q, bound));
+                    assert_eq!(
+                        (a.0.to_bits(), a.1),
+                        (b.0.to_bits(), b.1),
+                        "{n} points, {q:?} within {bound}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn kd_tree_finds_the_nearest_point() {
