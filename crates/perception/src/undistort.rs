@@ -91,15 +91,19 @@ impl Distortion {
     }
 }
 
-/// For every ideal pixel (row major), where to read it in the recorded image,
-/// and its bilinear taps there (made once, used for every image of the camera).
+/// For every ideal pixel (row major), where to read it in the recorded
+/// image: its bilinear taps for colour and intensity and its nearest pixel
+/// for depth (made once per camera, used for every image of it).
 struct Remap {
     width: u32,
     height: u32,
-    src: Vec<(f32, f32)>,
-    taps: Vec<Option<Taps>>,
     /// The taps in a compact form for [`Self::channels`], one per pixel.
     cells: Vec<Cell>,
+    /// The plain taps, for images too wide for [`Cell`] (`cells` empty then).
+    taps: Vec<Option<Taps>>,
+    /// The recorded pixel nearest each ideal pixel's source position
+    /// (`u32::MAX`: outside the image), for [`Self::depth`].
+    nearest: Vec<u32>,
 }
 
 /// The four recorded pixels around a source position and their bilinear weights.
@@ -130,6 +134,17 @@ impl Cell {
         ty: 0.0,
     };
 
+    /// The plain taps this cell holds.
+    fn taps(&self) -> Option<Taps> {
+        (self.base != u32::MAX).then(|| {
+            let (r, d) = (u32::from(self.right), u32::from(self.down));
+            Taps {
+                idx: [self.base, self.base + r, self.base + d, self.base + d + r],
+                wt: self.weights(),
+            }
+        })
+    }
+
     /// The weights of [`taps`], by the same arithmetic.
     #[inline]
     fn weights(&self) -> [f32; 4] {
@@ -140,39 +155,98 @@ impl Cell {
 
 impl Remap {
     fn new(k: &Intrinsics, d: &Distortion) -> Remap {
-        let mut src = Vec::with_capacity((k.width * k.height) as usize);
-        for v in 0..k.height {
-            for u in 0..k.width {
-                let (x, y) = d.distort_pixel(k, u as f64, v as f64);
-                src.push((x as f32, y as f32));
-            }
-        }
+        let src = sources(k, d);
         let taps: Vec<Option<Taps>> = src.iter().map(|&(x, y)| taps(k.width, k.height, x, y)).collect();
+        let (w, h) = (i64::from(k.width), i64::from(k.height));
+        let nearest = src
+            .iter()
+            .map(|&(x, y)| {
+                let (xi, yi) = (x.round() as i64, y.round() as i64);
+                if x.is_finite() && y.is_finite() && xi >= 0 && yi >= 0 && xi < w && yi < h {
+                    (yi * w + xi) as u32
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
         // The compact form needs the row step to fit 16 bits; wider images
-        // keep the plain taps (`cells` empty).
-        let cells = if k.width <= u32::from(u16::MAX) {
-            src.iter()
-                .zip(&taps)
-                .map(|(&(x, y), t)| match t {
-                    Some(t) => Cell {
-                        base: t.idx[0],
-                        right: (t.idx[1] - t.idx[0]) as u16,
-                        down: (t.idx[2] - t.idx[0]) as u16,
-                        tx: x - x.floor(),
-                        ty: y - y.floor(),
-                    },
-                    None => Cell::NONE,
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // keep the plain taps.
+        if k.width > u32::from(u16::MAX) {
+            return Remap {
+                width: k.width,
+                height: k.height,
+                cells: Vec::new(),
+                taps,
+                nearest,
+            };
+        }
+        let cells = src
+            .iter()
+            .zip(&taps)
+            .map(|(&(x, y), t)| match t {
+                Some(t) => Cell {
+                    base: t.idx[0],
+                    right: (t.idx[1] - t.idx[0]) as u16,
+                    down: (t.idx[2] - t.idx[0]) as u16,
+                    tx: x - x.floor(),
+                    ty: y - y.floor(),
+                },
+                None => Cell::NONE,
+            })
+            .collect();
         Remap {
             width: k.width,
             height: k.height,
-            src,
-            taps,
             cells,
+            taps: Vec::new(),
+            nearest,
+        }
+    }
+
+    /// The remap of camera `(k, d)`, made on first use and kept for the
+    /// process (the last [`Self::KEPT`] cameras): a campaign's trials
+    /// undistort the same few cameras' images again and again. Found by
+    /// the bits of the intrinsics and coefficients, so it is the remap
+    /// [`Self::new`] would make.
+    fn shared(k: &Intrinsics, d: &Distortion) -> std::sync::Arc<Remap> {
+        type Key = ([u32; 6], [u32; 5]);
+        static KEPT_REMAPS: std::sync::Mutex<Vec<(Key, std::sync::Arc<Remap>)>> = std::sync::Mutex::new(Vec::new());
+        let key: Key = (
+            [
+                k.width,
+                k.height,
+                k.fx.to_bits(),
+                k.fy.to_bits(),
+                k.cx.to_bits(),
+                k.cy.to_bits(),
+            ],
+            d.0.map(f32::to_bits),
+        );
+        let lock = || KEPT_REMAPS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((_, m)) = lock().iter().find(|(key2, _)| *key2 == key) {
+            return m.clone();
+        }
+        let m = std::sync::Arc::new(Remap::new(k, d));
+        let mut kept = lock();
+        if !kept.iter().any(|(key2, _)| *key2 == key) {
+            if kept.len() == Self::KEPT {
+                kept.remove(0);
+            }
+            kept.push((key, m.clone()));
+        }
+        m
+    }
+
+    /// How many cameras' remaps [`Self::shared`] keeps (a 640×480 remap
+    /// holds about 6 MB).
+    const KEPT: usize = 8;
+
+    /// Whether each ideal pixel's source position lies in the recorded image.
+    fn sees(&self) -> Vec<bool> {
+        if self.cells.is_empty() {
+            self.taps.iter().map(Option::is_some).collect()
+        } else {
+            self.cells.iter().map(|c| c.base != u32::MAX).collect()
         }
     }
 
@@ -220,22 +294,14 @@ impl Remap {
         out
     }
 
-    /// [`Self::channels`] from the plain taps, any channel count.
+    /// [`Self::channels`] from the plain taps, any channel count (those of
+    /// the cells where the plain ones are not kept).
     fn channels_by_taps(&self, data: &[u8], ch: usize) -> Vec<u8> {
-        let mut out = vec![0u8; self.taps.len() * ch];
-        for (o, t) in out.chunks_exact_mut(ch).zip(&self.taps) {
-            let Some(Taps { idx, wt }) = t else { continue };
-            let idx = idx.map(|i| i as usize * ch);
-            for (c, o) in o.iter_mut().enumerate() {
-                // Summed in the order of the taps.
-                let v = wt[0] * f32::from(data[idx[0] + c])
-                    + wt[1] * f32::from(data[idx[1] + c])
-                    + wt[2] * f32::from(data[idx[2] + c])
-                    + wt[3] * f32::from(data[idx[3] + c]);
-                *o = (v + 0.5).clamp(0.0, 255.0) as u8;
-            }
+        if self.taps.is_empty() {
+            let taps: Vec<Option<Taps>> = self.cells.iter().map(Cell::taps).collect();
+            return by_taps(&taps, data, ch);
         }
-        out
+        by_taps(&self.taps, data, ch)
     }
 
     fn rgb(&self, img: &RgbImage) -> RgbImage {
@@ -247,18 +313,10 @@ impl Remap {
     }
 
     fn depth(&self, d: &DepthImage) -> DepthImage {
-        let (w, h) = (self.width as i64, self.height as i64);
         let data = self
-            .src
+            .nearest
             .iter()
-            .map(|&(x, y)| {
-                let (xi, yi) = (x.round() as i64, y.round() as i64);
-                if x.is_finite() && y.is_finite() && xi >= 0 && yi >= 0 && xi < w && yi < h {
-                    d.data[(yi * w + xi) as usize]
-                } else {
-                    f32::NAN
-                }
-            })
+            .map(|&i| if i == u32::MAX { f32::NAN } else { d.data[i as usize] })
             .collect();
         DepthImage {
             width: d.width,
@@ -266,6 +324,38 @@ impl Remap {
             data,
         }
     }
+}
+
+/// Where each ideal pixel of camera `(k, d)` (row major) is imaged in the
+/// recorded image.
+fn sources(k: &Intrinsics, d: &Distortion) -> Vec<(f32, f32)> {
+    let mut src = Vec::with_capacity((k.width * k.height) as usize);
+    for v in 0..k.height {
+        for u in 0..k.width {
+            let (x, y) = d.distort_pixel(k, u as f64, v as f64);
+            src.push((x as f32, y as f32));
+        }
+    }
+    src
+}
+
+/// `data` (`ch` interleaved channels) remapped by the bilinear `taps` of
+/// every output pixel (black where `None`).
+fn by_taps(taps: &[Option<Taps>], data: &[u8], ch: usize) -> Vec<u8> {
+    let mut out = vec![0u8; taps.len() * ch];
+    for (o, t) in out.chunks_exact_mut(ch).zip(taps) {
+        let Some(Taps { idx, wt }) = t else { continue };
+        let idx = idx.map(|i| i as usize * ch);
+        for (c, o) in o.iter_mut().enumerate() {
+            // Summed in the order of the taps.
+            let v = wt[0] * f32::from(data[idx[0] + c])
+                + wt[1] * f32::from(data[idx[1] + c])
+                + wt[2] * f32::from(data[idx[2] + c])
+                + wt[3] * f32::from(data[idx[3] + c]);
+            *o = (v + 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
+    out
 }
 
 /// Bilinear taps of source position `(x, y)` in a `w`×`h` image, `None`
@@ -295,7 +385,7 @@ pub fn undistort_still(still: &Still) -> Still {
     if d.is_zero() {
         return still.clone();
     }
-    let map = Remap::new(k, &d);
+    let map = Remap::shared(k, &d);
     let fits = |w: u32, h: u32| (w, h) == (k.width, k.height);
     Still {
         camera: Camera {
@@ -337,11 +427,11 @@ pub fn field_of_view(camera: &Camera) -> Option<BinaryMask> {
     if d.is_zero() {
         return None;
     }
-    let map = Remap::new(&camera.intrinsics, &d);
+    let map = Remap::shared(&camera.intrinsics, &d);
     Some(BinaryMask {
         width: map.width,
         height: map.height,
-        data: map.taps.iter().map(Option::is_some).collect(),
+        data: map.sees(),
     })
 }
 
@@ -365,7 +455,7 @@ pub fn undistort_recording(rec: &Recording) -> Recording {
         if d.is_zero() {
             return v.clone();
         }
-        let map = Remap::new(k, &d);
+        let map = Remap::shared(k, &d);
         let fits = |w: u32, h: u32| (w, h) == (k.width, k.height);
         Video {
             camera: Camera {
@@ -420,6 +510,13 @@ mod tests {
         }
     }
 
+    /// Bytes 0, 1, …, 255, 0, … of length `n`.
+    fn data_of(n: u32) -> Vec<u8> {
+        (0..n).map(|i| (i % 256) as u8).collect()
+    }
+
+    /// The compact cells, the plain taps and the nearest pixels kept by a
+    /// remap give the bytes and depths worked out from the source positions.
     #[test]
     fn the_compact_cells_give_the_taps_bytes() {
         use rand::{Rng, SeedableRng};
@@ -440,16 +537,45 @@ mod tests {
                 Distortion([-0.4, 0.2, 0.0, 0.0, 0.0]),
             ] {
                 let map = Remap::new(&k, &d);
-                assert_eq!(map.cells.len(), map.taps.len());
-                saw_outside |= map.taps.iter().any(Option::is_none);
+                // The plain taps and nearest pixels straight from the source
+                // positions, as the remap worked them out per image before.
+                let src = sources(&k, &d);
+                let plain: Vec<Option<Taps>> = src.iter().map(|&(x, y)| taps(w, h, x, y)).collect();
+                assert_eq!(map.cells.len(), plain.len());
+                saw_outside |= plain.iter().any(Option::is_none);
+                assert_eq!(map.sees(), plain.iter().map(Option::is_some).collect::<Vec<_>>());
                 for ch in [1, 3] {
                     let data: Vec<u8> = (0..(w * h) as usize * ch).map(|_| rng.random()).collect();
-                    assert_eq!(
-                        map.channels(&data, ch),
-                        map.channels_by_taps(&data, ch),
-                        "{w}x{h} {d:?} {ch}"
-                    );
+                    let want = by_taps(&plain, &data, ch);
+                    assert_eq!(map.channels(&data, ch), want, "{w}x{h} {d:?} {ch}");
+                    assert_eq!(map.channels_by_taps(&data, ch), want, "{w}x{h} {d:?} {ch}, by taps");
                 }
+                let depth = DepthImage {
+                    width: w,
+                    height: h,
+                    data: (0..w * h).map(|_| rng.random_range(0.5f32..4.0)).collect(),
+                };
+                let nearest: Vec<u32> = src
+                    .iter()
+                    .map(|&(x, y)| {
+                        let (xi, yi) = (x.round() as i64, y.round() as i64);
+                        let inside = xi >= 0 && yi >= 0 && xi < i64::from(w) && yi < i64::from(h);
+                        let z = if inside {
+                            depth.data[(yi * i64::from(w) + xi) as usize]
+                        } else {
+                            f32::NAN
+                        };
+                        z.to_bits()
+                    })
+                    .collect();
+                let got: Vec<u32> = map.depth(&depth).data.iter().map(|z| z.to_bits()).collect();
+                assert_eq!(got, nearest, "{w}x{h} {d:?} depth");
+                // The kept remap is the one made afresh.
+                let kept = Remap::shared(&k, &d);
+                assert_eq!(
+                    kept.channels(&data_of(w * h * 3), 3),
+                    map.channels(&data_of(w * h * 3), 3)
+                );
             }
         }
         assert!(saw_outside, "a case with pixels seen from outside the image");
