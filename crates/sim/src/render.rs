@@ -232,12 +232,7 @@ impl RenderScene {
     /// them, at the cost of casting rays only where the moving items
     /// project — what a video of a push needs for every frame.
     pub fn render_over(&self, camera: &Camera, colour: bool, base: &RenderBuffers) -> RenderBuffers {
-        let k = &camera.intrinsics;
-        assert!(
-            base.width == k.width && base.height == k.height && (!colour || base.rgb.is_some()),
-            "render_over: the base render must be from the same camera, with colour if colour is asked for"
-        );
-        self.render_impl(camera, colour, Some(base), true)
+        self.render_over_impl(camera, colour, base, true)
     }
 
     /// [`Self::render_over`] for a frame that is not itself a base of
@@ -245,12 +240,22 @@ impl RenderScene {
     /// in-shadow colour ([`RenderBuffers::shadow_rgb`] is `None`), which only
     /// a base needs.
     pub fn render_frame_over(&self, camera: &Camera, colour: bool, base: &RenderBuffers) -> RenderBuffers {
+        self.render_over_impl(camera, colour, base, false)
+    }
+
+    fn render_over_impl(
+        &self,
+        camera: &Camera,
+        colour: bool,
+        base: &RenderBuffers,
+        shadow_layer: bool,
+    ) -> RenderBuffers {
         let k = &camera.intrinsics;
         assert!(
             base.width == k.width && base.height == k.height && (!colour || base.rgb.is_some()),
-            "render_frame_over: the base render must be from the same camera, with colour if colour is asked for"
+            "render_over: the base render must be from the same camera, with colour if colour is asked for"
         );
-        self.render_impl(camera, colour, Some(base), false)
+        self.render_impl(camera, colour, Some(base), shadow_layer)
     }
 
     /// The render; `shadow_layer`: with [`RenderBuffers::shadow_rgb`] (if
