@@ -20,13 +20,16 @@
 //! Noise comes from a ChaCha8 stream per image row seeded by
 //! `(seed, frame, row)` (salted apart from the depth noise's streams), the
 //! frame's gains from one more stream of the frame: identical for any
-//! thread count.
+//! thread count. A row's normals are drawn in bulk (the crate's `normals`: the
+//! values `rand_distr::StandardNormal` draws one by one), then applied to
+//! the row in one loop the compiler vectorises.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
+use crate::normals::fill_standard_normal;
 use crate::scene::ImageNoise;
 use crate::sensor::row_seed;
 
@@ -67,25 +70,65 @@ pub fn apply_noise(data: &mut [u8], width: usize, channels: usize, noise: &Image
     // same arithmetic as per pixel: a table lookup instead of a division and
     // a square root per value.
     assert!(channels <= 3, "apply_noise: {channels} channels (1 to 3)");
-    let table: Vec<[(f32, f32); 256]> = gains[..channels]
-        .iter()
-        .map(|&g| {
-            std::array::from_fn(|x| {
-                let mu = x as f32 * g;
-                (mu, noise_sigma(noise, mu))
-            })
-        })
-        .collect();
-    data.par_chunks_mut(row_len).enumerate().for_each(|(v, row)| {
-        let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ SALT, frame, v as u64));
-        for pixel in row.chunks_mut(channels) {
-            for (px, t) in pixel.iter_mut().zip(&table) {
-                let (mu, sigma) = t[usize::from(*px)];
-                let e: f32 = StandardNormal.sample(&mut rng);
-                *px = round_to_u8(mu + sigma * e);
-            }
+    let mut table = NoiseTable {
+        mu: [0.0; 1024],
+        sigma: [0.0; 1024],
+    };
+    for (c, &g) in gains[..channels].iter().enumerate() {
+        for x in 0..256 {
+            let mu = x as f32 * g;
+            table.mu[256 * c + x] = mu;
+            table.sigma[256 * c + x] = noise_sigma(noise, mu);
         }
-    });
+    }
+    // Each value's table row: its channel's.
+    let offsets: Vec<u16> = (0..row_len).map(|j| (256 * (j % channels)) as u16).collect();
+    // The row's normals first, in stream order (`fill_standard_normal`:
+    // the values `StandardNormal` draws one by one), then the values.
+    data.par_chunks_mut(row_len)
+        .enumerate()
+        .for_each_init(Vec::new, |e, (v, row)| {
+            e.resize(row.len(), 0.0);
+            fill_standard_normal(ChaCha8Rng::seed_from_u64(row_seed(seed ^ SALT, frame, v as u64)), e);
+            table.apply(row, e, &offsets);
+        });
+}
+
+/// μ and σ of every 8-bit value of each channel (`256·channel + value`;
+/// 1024 entries, so that any index masked to ten bits is in range).
+struct NoiseTable {
+    mu: [f32; 1024],
+    sigma: [f32; 1024],
+}
+
+impl NoiseTable {
+    /// `row[j] = round_to_u8(μ + σ·e[j])`, μ and σ of `row[j]` in the
+    /// channel whose table starts at `offsets[j]`.
+    fn apply(&self, row: &mut [u8], e: &[f32], offsets: &[u16]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.apply_avx2(row, e, offsets) };
+        }
+        self.apply_plain(row, e, offsets)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn apply_avx2(&self, row: &mut [u8], e: &[f32], offsets: &[u16]) {
+        self.apply_plain(row, e, offsets)
+    }
+
+    /// One loop without branches, which the compiler vectorises (with
+    /// AVX2's gathers when built for them); the same operations per value
+    /// either way.
+    #[inline(always)]
+    fn apply_plain(&self, row: &mut [u8], e: &[f32], offsets: &[u16]) {
+        for ((px, &e), &off) in row.iter_mut().zip(e).zip(offsets) {
+            let i = (usize::from(off) + usize::from(*px)) & 1023;
+            *px = round_to_u8(self.mu[i] + self.sigma[i] * e);
+        }
+    }
 }
 
 /// `y.round().clamp(0.0, 255.0) as u8` for every `f32` (NaN to 0), without
@@ -95,10 +138,18 @@ pub fn apply_noise(data: &mut [u8], width: usize, channels: usize, noise: &Image
 /// `y + 0.5` lie in one binade, or the sum is a multiple of `y`'s ulp below
 /// the next integer), so its truncation is `y` rounded half away from
 /// zero; `y` is limited to 256 first, where the sum is still exact, and the
-/// saturating cast does the clamp at 255.
+/// clamp at 255 is taken on the integer. `y` is also raised to 0 first
+/// (NaN too, by `max`), which changes nothing from 0.5 up and keeps the
+/// truncated value in range for every `y`, so that a loop of these
+/// vectorises (no per-lane conversion to `u8`).
 #[inline]
+// Not `clamp`: it keeps NaN, and the truncation below needs a number.
+#[allow(clippy::manual_clamp)]
 pub(crate) fn round_to_u8(y: f32) -> u8 {
-    let r = (y.min(256.0) + 0.5) as u8;
+    let z = y.max(0.0).min(256.0) + 0.5;
+    // SAFETY: z lies in [0.5, 256.5] for every y (`max` takes 0 for NaN),
+    // so its truncation is an i32.
+    let r = unsafe { z.to_int_unchecked::<i32>() }.min(255) as u8;
     if y >= 0.5 {
         r
     } else {
@@ -185,6 +236,33 @@ mod tests {
             })
         })
         .collect()
+    }
+
+    #[test]
+    fn the_plain_noise_loop_is_the_dispatched_one() {
+        let mut t = NoiseTable {
+            mu: [0.0; 1024],
+            sigma: [0.0; 1024],
+        };
+        for (k, (m, s)) in t.mu.iter_mut().zip(t.sigma.iter_mut()).enumerate() {
+            *m = (k % 256) as f32 * (1.0 + (k / 256) as f32 * 0.01);
+            *s = 0.5 + (k % 17) as f32;
+        }
+        let n = 3 * 641;
+        let px: Vec<u8> = (0..n).map(|j| (j * 37 % 256) as u8).collect();
+        let e: Vec<f32> = (0..n).map(|j| ((j * 7919) % 2001) as f32 / 250.0 - 4.0).collect();
+        let off: Vec<u16> = (0..n).map(|j| (256 * (j % 3)) as u16).collect();
+        let (mut a, mut b) = (px.clone(), px.clone());
+        t.apply(&mut a, &e, &off);
+        t.apply_plain(&mut b, &e, &off);
+        assert_eq!(a, b);
+        let want: Vec<u8> = (0..n)
+            .map(|j| {
+                let i = 256 * (j % 3) + usize::from(px[j]);
+                (t.mu[i] + t.sigma[i] * e[j]).round().clamp(0.0, 255.0) as u8
+            })
+            .collect();
+        assert_eq!(a, want);
     }
 
     #[test]

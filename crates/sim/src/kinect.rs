@@ -35,7 +35,6 @@ use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Deserialize;
 
@@ -367,10 +366,8 @@ pub fn kinect_depth(
                 let tr = &truth[v * w..(v + 1) * w];
                 projector_shadow(tr, fbp, b > 0.0, &mut shadow);
                 // One deviate per pixel, in pixel order, whatever the pixel.
-                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
-                for x in e.iter_mut() {
-                    *x = StandardNormal.sample(&mut rng);
-                }
+                let rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
+                crate::normals::fill_standard_normal(rng, &mut e);
                 if normals {
                     let (vu, vd) = (v.saturating_sub(1), (v + 1).min(h - 1));
                     let at = |vv: usize| {
@@ -596,6 +593,7 @@ mod tests {
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
     use rand::Rng;
+    use rand_distr::{Distribution, StandardNormal};
 
     fn kinect() -> Camera {
         let s = Scene::load(scene_path("kuka")).unwrap();

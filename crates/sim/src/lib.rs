@@ -37,6 +37,7 @@ pub mod catalogue;
 pub mod error;
 pub mod imaging;
 pub mod kinect;
+mod normals;
 pub mod output;
 pub mod physics;
 pub mod render;

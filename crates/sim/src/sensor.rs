@@ -26,7 +26,6 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 use crate::camera::{Camera, CameraInfo, Intrinsics};
@@ -136,10 +135,13 @@ pub fn measure_depth(camera: &Camera, truth: &[f32], seed: u64, frame: u64) -> O
         } => {
             let fb = fx * baseline;
             out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
-                for (u, o) in row.iter_mut().enumerate() {
+                let mut e = vec![0.0f32; row.len()];
+                crate::normals::fill_standard_normal(
+                    ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64)),
+                    &mut e,
+                );
+                for (u, (o, &e)) in row.iter_mut().zip(&e).enumerate() {
                     let z = truth[v * w + u];
-                    let e: f32 = StandardNormal.sample(&mut rng);
                     if !z.is_finite() || z <= 0.0 {
                         continue;
                     }
@@ -165,10 +167,13 @@ pub fn measure_depth(camera: &Camera, truth: &[f32], seed: u64, frame: u64) -> O
             ..
         } => {
             out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-                let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64));
-                for (u, o) in row.iter_mut().enumerate() {
+                let mut e = vec![0.0f32; row.len()];
+                crate::normals::fill_standard_normal(
+                    ChaCha8Rng::seed_from_u64(row_seed(seed, frame, v as u64)),
+                    &mut e,
+                );
+                for (u, (o, &e)) in row.iter_mut().zip(&e).enumerate() {
                     let z = truth[v * w + u];
-                    let e: f32 = StandardNormal.sample(&mut rng);
                     if !z.is_finite() || z < *min_range || z > *max_range {
                         continue;
                     }

@@ -38,7 +38,6 @@ use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Deserialize;
 
@@ -212,20 +211,23 @@ impl MatchParams {
 /// of the two cameras.
 pub fn noisy_grey(rgb: &[u8], width: usize, sigma: f32, seed: u64, frame: u64, stream: u64) -> Vec<u8> {
     let mut out = vec![0u8; rgb.len() / 3];
-    out.par_chunks_mut(width.max(1)).enumerate().for_each(|(v, row)| {
-        let mut rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ stream, frame, v as u64));
-        for (u, o) in row.iter_mut().enumerate() {
-            let p = &rgb[3 * (v * width + u)..3 * (v * width + u) + 3];
-            let y = 0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32;
-            let n = if sigma > 0.0 {
-                let e: f32 = StandardNormal.sample(&mut rng);
-                sigma * e
-            } else {
-                0.0
-            };
-            *o = crate::imaging::round_to_u8(y + n);
-        }
-    });
+    out.par_chunks_mut(width.max(1))
+        .enumerate()
+        .for_each_init(Vec::new, |e, (v, row)| {
+            // The row's normals in stream order, as `StandardNormal` draws them.
+            e.clear();
+            if sigma > 0.0 {
+                e.resize(row.len(), 0.0);
+                let rng = ChaCha8Rng::seed_from_u64(row_seed(seed ^ stream, frame, v as u64));
+                crate::normals::fill_standard_normal(rng, e);
+            }
+            for (u, o) in row.iter_mut().enumerate() {
+                let p = &rgb[3 * (v * width + u)..3 * (v * width + u) + 3];
+                let y = 0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32;
+                let n = if sigma > 0.0 { sigma * e[u] } else { 0.0 };
+                *o = crate::imaging::round_to_u8(y + n);
+            }
+        });
     out
 }
 
