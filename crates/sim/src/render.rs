@@ -193,7 +193,6 @@ impl RenderScene {
     /// towards a light with `n·light > 0`) runs outside the shape's
     /// supporting plane there and cannot meet it again.
     fn in_shadow<'b>(&self, p: Vector, casters: impl IntoIterator<Item = &'b Caster>, own: Option<usize>) -> bool {
-        let ray = Ray::new(p, self.light);
         for c in casters {
             if own == Some(c.k) || !ray_hits_box(p, self.light, c.mn, c.mx) {
                 continue;
@@ -203,7 +202,9 @@ impl RenderScene {
             } else {
                 &self.occluders[c.k - self.items.len()]
             };
-            let local = ray.transform_by(&c.inv);
+            // The ray in the caster's frame (`Ray::transform_by`), its
+            // direction rotated once per render.
+            let local = Ray::new(c.inv * p, c.light_local);
             let hit = match it.shape.as_typed_shape() {
                 TypedShape::Cylinder(cyl) => ray_cylinder(&local, cyl.half_height, cyl.radius, f32::MAX).is_some(),
                 _ => it.shape.intersects_local_ray(&local, f32::MAX),
@@ -315,6 +316,9 @@ impl RenderScene {
         let mut order: Vec<usize> = (0..self.items.len()).collect();
         order.sort_by(|&a, &b| culls[a].dmin.total_cmp(&culls[b].dmin));
         let inv: Vec<Pose> = self.items.iter().map(|it| it.pose.inverse()).collect();
+        // The eye in each item's frame: the origin of every camera ray
+        // there (`Ray::transform_by`), made once.
+        let eye_local: Vec<Vector> = inv.iter().map(|m| m * eye).collect();
         // Zeroed (untouched pages from the allocator), each row set to
         // infinity by the thread that renders it: no serial fill of the image.
         let mut depth = vec![0.0f32; w * h];
@@ -342,6 +346,7 @@ impl RenderScene {
                         mn: a.mins.to_array(),
                         mx: a.maxs.to_array(),
                         inv: it.pose.inverse(),
+                        light_local: it.pose.inverse().rotation * self.light,
                     }
                 })
                 .collect()
@@ -519,7 +524,6 @@ impl RenderScene {
                         (ui, d.normalize())
                     }
                 };
-                let ray = Ray::new(eye, dir);
                 let mut best_t = f32::MAX;
                 let mut best: Option<(usize, Vector)> = None;
                 // The static layer's hit at this pixel bounds the search.
@@ -534,7 +538,7 @@ impl RenderScene {
                     if uf < u0 || uf > u1 {
                         continue;
                     }
-                    let local = ray.transform_by(&inv[i]);
+                    let local = Ray::new(eye_local[i], inv[i].rotation * dir);
                     let shape = &self.items[i].shape;
                     if let TypedShape::Cylinder(c) = shape.as_typed_shape() {
                         // parry's cylinder cast is GJK-based; the analytic
@@ -839,6 +843,8 @@ struct Caster {
     mn: [f32; 3],
     mx: [f32; 3],
     inv: Pose,
+    /// The light's direction in the caster's frame.
+    light_local: Vector,
 }
 
 /// The eight corners of the box `[mn, mx]`.
