@@ -13,6 +13,11 @@
 
 use std::collections::{BTreeMap, HashMap};
 
+/// The point grids' map: looked up only (never iterated), so any hasher
+/// gives the same results; foldhash's fixed one hashes these small
+/// integer keys in fewer instructions than the default SipHash.
+type Grid<V> = HashMap<Cell, V, foldhash::fast::FixedState>;
+
 use crate::error::{PerceptionError, Result};
 
 /// Mean-shift kernel.
@@ -110,7 +115,7 @@ pub fn mean_shift(points: &[[f32; 3]], params: &MeanShiftParams) -> Result<Clust
         Kernel::Flat => h,
         Kernel::Gaussian => 3.0 * h,
     };
-    let mut grid: HashMap<Cell, Vec<usize>> = HashMap::new();
+    let mut grid: Grid<Vec<usize>> = Grid::default();
     for (i, (c, _)) in centres.iter().enumerate() {
         grid.entry(cell_of(*c, radius)).or_default().push(i);
     }
@@ -235,7 +240,7 @@ pub fn euclidean_components(points: &[[f32; 3]], radius: f64) -> (Vec<usize>, Ve
         return (vec![0; n], if n == 0 { vec![] } else { vec![n] });
     }
     let p64: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).collect();
-    let mut grid: HashMap<Cell, Vec<usize>> = HashMap::new();
+    let mut grid: Grid<Vec<usize>> = Grid::default();
     for (i, &p) in p64.iter().enumerate() {
         grid.entry(cell_of(p, radius)).or_default().push(i);
     }
@@ -295,7 +300,7 @@ pub fn near_points(points: &[[f32; 3]], reference: &[[f32; 3]], radius: f64) -> 
     if reference.is_empty() || !(radius.is_finite() && radius > 0.0) {
         return vec![false; points.len()];
     }
-    let mut grid: HashMap<Cell, Vec<[f64; 3]>> = HashMap::new();
+    let mut grid: Grid<Vec<[f64; 3]>> = Grid::default();
     for p in reference.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
         let p = p.map(f64::from);
         grid.entry(cell_of(p, radius)).or_default().push(p);

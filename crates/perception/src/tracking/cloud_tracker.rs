@@ -554,7 +554,9 @@ struct Fit {
 
 /// Thins points to one (the mean) per voxel of side `voxel`.
 fn voxel_thin(points: &[[f32; 3]], voxel: f64) -> Vec<[f64; 3]> {
-    let mut cells: std::collections::HashMap<[i64; 3], ([f64; 3], usize)> = std::collections::HashMap::new();
+    // Looked up only (the output follows `order`): a fast fixed hasher.
+    let mut cells: std::collections::HashMap<[i64; 3], ([f64; 3], usize), foldhash::fast::FixedState> =
+        std::collections::HashMap::default();
     let mut order = Vec::new();
     for p in points {
         if !p.iter().all(|x| x.is_finite()) {
