@@ -162,12 +162,15 @@ pub(crate) fn round_to_u8(y: f32) -> u8 {
 /// [`round_to_u8`]), above it `x` is an integer already. For the depth
 /// models' positive quantities (disparity steps, millimetres), whose
 /// values below 0.5 all mean "no measurement" or 0.
+/// (The depth conversions now fold this test into their own branch-free
+/// loops; it stays as their reference in the tests.)
+#[cfg(test)]
 #[inline]
 pub(crate) fn round_from_half(x: f32) -> Option<f32> {
     (x >= 0.5).then(|| round_positive(x))
 }
 
-/// [`round_from_half`]'s value without its test: `x.round()` for every
+/// `round_from_half`'s value without its test: `x.round()` for every
 /// `x ≥ 0.5`, an unspecified value below (no panic), and no branch, for
 /// loops that decide with a select whether to keep it. Below 2²³, `x +
 /// 0.5` fits an `i32`.

@@ -43,6 +43,26 @@ pub struct DepthImage {
     pub data: Vec<f32>,
 }
 
+/// A depth (m) as 16-bit millimetres: `z·1000` rounded half away from
+/// zero, 0 where `z` is missing, not
+/// positive, rounds below 1 mm or beyond 65 535 mm. Without branches, so
+/// that a frame's conversion vectorises: where the depth is kept,
+/// `z·1000 + 0.5` lies in [1, 65 536) and its truncation is the rounded
+/// value; elsewhere 0 is converted and discarded.
+#[inline]
+fn millimetres(z: f32) -> u16 {
+    let x = z * 1000.0;
+    let keep = z.is_finite() & (z > 0.0) & (0.5..65535.5).contains(&x);
+    let y = if keep { x } else { 0.0 };
+    // SAFETY: y + 0.5 lies in [0.5, 65 536): its truncation is an i32.
+    let mm = unsafe { (y + 0.5).to_int_unchecked::<i32>() } as u16;
+    if keep {
+        mm
+    } else {
+        0
+    }
+}
+
 impl DepthImage {
     /// Depth at (u, v).
     pub fn get(&self, u: u32, v: u32) -> f32 {
@@ -51,16 +71,7 @@ impl DepthImage {
 
     /// 16-bit millimetres (ROS `16UC1`), 0 where missing or beyond 65.535 m.
     pub fn to_millimetres(&self) -> Vec<u16> {
-        self.data
-            .iter()
-            .map(|&z| {
-                if z.is_finite() && z > 0.0 && z * 1000.0 < 65535.5 {
-                    crate::imaging::round_from_half(z * 1000.0).map_or(0, |mm| mm as u16)
-                } else {
-                    0
-                }
-            })
-            .collect()
+        self.data.iter().map(|&z| millimetres(z)).collect()
     }
 
     /// Back-projects valid pixels to points in the camera's optical frame.
@@ -337,6 +348,36 @@ mod tests {
     use crate::render::RenderScene;
     use crate::scene::tests::scene_path;
     use crate::scene::Scene;
+
+    #[test]
+    fn millimetres_are_the_rounded_depths() {
+        let old = |z: f32| -> u16 {
+            if z.is_finite() && z > 0.0 && z * 1000.0 < 65535.5 {
+                crate::imaging::round_from_half(z * 1000.0).map_or(0, |mm| mm as u16)
+            } else {
+                0
+            }
+        };
+        let mut zs = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            -1.0,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+            1e-40,
+        ];
+        for k in 0..=131_080u32 {
+            // Every half millimetre up to past the top, and its neighbours.
+            let z = k as f32 / 2000.0;
+            zs.extend([z, z.next_up(), z.next_down()]);
+        }
+        for z in zs {
+            assert_eq!(millimetres(z), old(z), "{z}");
+        }
+    }
 
     #[test]
     fn millimetres_round_half_away_from_zero_and_zero_where_missing() {
