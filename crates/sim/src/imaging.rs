@@ -119,9 +119,9 @@ impl NoiseTable {
         self.apply_plain(row, e, offsets)
     }
 
-    /// One loop without branches, which the compiler vectorises (with
-    /// AVX2's gathers when built for them); the same operations per value
-    /// either way.
+    /// One loop without branches, which the compiler vectorises (the
+    /// table lookups stay scalar); the same operations per value either
+    /// way.
     #[inline(always)]
     fn apply_plain(&self, row: &mut [u8], e: &[f32], offsets: &[u16]) {
         for ((px, &e), &off) in row.iter_mut().zip(e).zip(offsets) {

@@ -11,7 +11,7 @@
 //! arithmetic on the library's own layers: a draw whose 64 bits fall in
 //! layer `i` with `|u·x_i| < x_{i+1}` is `u·x_i`, the same operations in
 //! the same order as the library's first test; every other draw (about 1 %:
-//! the wedges, the tail and the one layer with no inner box) is handed to
+//! the wedges, the tail and the top two layers) is handed to
 //! `StandardNormal` itself, positioned at the same word, so it redraws the
 //! same bits and goes on from there.
 //!
@@ -188,8 +188,8 @@ impl Layers {
     }
 
     /// [`Self::block`] in plain Rust: one loop without branches the
-    /// compiler can vectorise (with AVX2's gathers when built for them),
-    /// then the first draw it did not settle.
+    /// compiler vectorises (the table lookups stay scalar: explicit AVX2
+    /// gathers measured no faster), then the first draw it did not settle.
     #[inline(always)]
     fn block_plain(&self, words: &[u32], out: &mut [f32]) -> usize {
         let mut inside = [false; WORDS / 2];

@@ -341,12 +341,13 @@ impl RenderScene {
                 .enumerate()
                 .map(|(k, it)| {
                     let a = it.shape.compute_aabb(&it.pose);
+                    let inv = it.pose.inverse();
                     Caster {
                         k,
                         mn: a.mins.to_array(),
                         mx: a.maxs.to_array(),
-                        inv: it.pose.inverse(),
-                        light_local: it.pose.inverse().rotation * self.light,
+                        inv,
+                        light_local: inv.rotation * self.light,
                     }
                 })
                 .collect()
