@@ -272,9 +272,11 @@ impl RenderScene {
         let h = camera.intrinsics.height as usize;
         let c2w = camera.camera_to_world;
         let eye = camera.eye();
-        // Culling data per item: the convex hull of its projected world bounding
-        // box (None if a corner is behind the camera: then it may cover any
-        // pixel), its row range, and its bounding box's distance from the eye.
+        // Culling data per item: the convex hull of its projected oriented
+        // bounding box — its own frame's box, posed, which holds the item
+        // more tightly than the world box of a turned link — (None if a
+        // corner is behind the camera: then it may cover any pixel), its row
+        // range, and its world bounding box's distance from the eye.
         struct Cull {
             hull: Option<Vec<(f32, f32)>>,
             rows: (i32, i32),
@@ -291,9 +293,17 @@ impl RenderScene {
                     .map(|a| (mn[a] - o[a]).max(0.0).max(o[a] - mx[a]).powi(2))
                     .sum::<f32>()
                     .sqrt();
+                if tests::no_hull_culling() {
+                    return Cull {
+                        hull: None,
+                        rows: (i32::MIN, i32::MAX),
+                        dmin,
+                    };
+                }
+                let local = it.shape.compute_local_aabb();
                 let mut pts = Vec::with_capacity(8);
-                for p in box_corners(mn, mx) {
-                    match camera.project_ideal(p) {
+                for p in box_corners(local.mins.to_array(), local.maxs.to_array()) {
+                    match camera.project_ideal(it.pose * p) {
                         Some((u, v, _)) => pts.push((u, v)),
                         None => {
                             return Cull {
@@ -1102,10 +1112,15 @@ pub fn wood_procedural(p: Vector, dark: bool) -> [f32; 3] {
     ]
 }
 
-/// Test switch: render without the static layer's shadow culling.
+/// Test switches: render without the static layer's shadow culling, and
+/// without the culling of camera rays by the items' projected boxes.
 #[cfg(not(test))]
 mod tests {
     pub(super) fn no_shadow_culling() -> bool {
+        false
+    }
+
+    pub(super) fn no_hull_culling() -> bool {
         false
     }
 }
@@ -1120,6 +1135,14 @@ mod tests {
 
     pub(super) fn no_shadow_culling() -> bool {
         NO_SHADOW_CULLING.with(|c| c.get())
+    }
+
+    thread_local! {
+        static NO_HULL_CULLING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    pub(super) fn no_hull_culling() -> bool {
+        NO_HULL_CULLING.with(|c| c.get())
     }
 
     /// A point lies in an [`IntervalUnion`] exactly when it lies in one of
@@ -1261,6 +1284,69 @@ mod tests {
                         }
                     }
                     assert_eq!(missed, 0, "{scene} {}, {sensors:?}: {missed} pixels", cam.name);
+                }
+            }
+        }
+    }
+
+    /// The culling by each item's projected box changes no byte of a
+    /// render: with the arm turned (links whose own boxes lie askew in the
+    /// world) and the object turned, depth, ids and colour are those of a
+    /// render that casts every pixel against every item.
+    #[test]
+    fn culling_by_projected_boxes_changes_no_byte() {
+        use crate::scene::Sensors;
+        let cases = [
+            ("katana", "green_tea_box", 0.45f32),
+            ("katana", "pepsi_can", -0.3),
+            ("kuka", "biscuit_box", -0.35),
+            ("kuka", "handball", 0.3),
+        ];
+        for sensors in [Sensors::Ideal, Sensors::Realistic] {
+            for (scene, object, turn) in cases {
+                let s = Scene::load(scene_path(scene)).unwrap();
+                let mut rig = Rig::new(&s).unwrap();
+                let o = s.object(object).unwrap();
+                let pose = s.pose(s.poses.keys().last().unwrap()).unwrap();
+                rig.place_object(&s, o, pose, 2.0 * turn, crate::physics::Jittered::draw(&s, o, 0));
+                let lighting = s.lighting.for_sensors(sensors);
+                let rest = RenderScene::from_rig(&rig, &lighting);
+                let q: Vec<f32> = rig
+                    .arm
+                    .configuration(&rig.world)
+                    .iter()
+                    .enumerate()
+                    .map(|(j, q)| q + if j % 2 == 0 { turn } else { -turn })
+                    .collect();
+                rig.arm.set_configuration(&mut rig.world, &q);
+                // The colliders follow their bodies at a step.
+                rig.step();
+                let rs = RenderScene::from_rig(&rig, &lighting);
+                let turned = rest.items.iter().zip(&rs.items).filter(|(a, b)| {
+                    matches!(a.role, Role::Arm(_)) && a.pose.rotation.angle_between(b.pose.rotation) > 0.1
+                });
+                assert!(turned.count() >= 2, "{scene}: the arm did not turn");
+                for spec in &s.cameras {
+                    let cam = Camera::from_spec(spec).for_sensors(sensors).scaled(160, 120);
+                    for colour in [false, true] {
+                        let culled = rs.render(&cam, colour);
+                        NO_HULL_CULLING.with(|c| c.set(true));
+                        let every = rs.render(&cam, colour);
+                        NO_HULL_CULLING.with(|c| c.set(false));
+                        let what = format!("{scene} {object} {}, {sensors:?}, colour {colour}", cam.name);
+                        let differ = |a: &[u32], b: &[u32]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+                        let depth = |b: &RenderBuffers| b.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+                        let ids = |b: &RenderBuffers| b.instance.iter().map(|&i| u32::from(i)).collect::<Vec<_>>();
+                        let rgb = |b: &RenderBuffers| b.rgb.iter().flatten().map(|&c| u32::from(c)).collect::<Vec<_>>();
+                        assert_eq!(differ(&depth(&culled), &depth(&every)), 0, "{what}: depths differ");
+                        assert_eq!(differ(&ids(&culled), &ids(&every)), 0, "{what}: ids differ");
+                        assert_eq!(rgb(&culled).len(), rgb(&every).len(), "{what}");
+                        assert_eq!(differ(&rgb(&culled), &rgb(&every)), 0, "{what}: colours differ");
+                        assert!(
+                            culled.instance.iter().any(|&i| i == instance_id(Role::Arm(0))),
+                            "{what}: no arm"
+                        );
+                    }
                 }
             }
         }
