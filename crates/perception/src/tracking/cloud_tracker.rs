@@ -413,6 +413,10 @@ impl CloudTracking {
     }
 }
 
+/// Subtrees of at most this many points are scanned whole by
+/// [`KdTree::nearest`] rather than searched node by node.
+const LEAF: usize = 16;
+
 /// A static 3-d tree over points for nearest-neighbour queries.
 struct KdTree {
     points: Vec<[f64; 3]>,
@@ -460,7 +464,10 @@ impl KdTree {
     /// A depth-first search with a stack of its own instead of recursion,
     /// in the recursion's order: a node, then its near side whole, then its
     /// far side if the splitting plane is nearer than the best found by then
-    /// (so the same point wins a tie).
+    /// (so the same point wins a tie). A subtree of at most [`LEAF`] points
+    /// is scanned whole, in index order, instead of node by node: the same
+    /// squared distance is found, and the same point unless two are at
+    /// exactly that distance.
     fn nearest(&self, q: [f64; 3], mut best: f64) -> (f64, Option<usize>) {
         let mut arg = None;
         // The far sides [lo, hi) still to search, each with the squared
@@ -474,6 +481,17 @@ impl KdTree {
         loop {
             // Down the near sides, leaving each far side on the stack.
             while lo < hi {
+                if hi - lo <= LEAF {
+                    // A small subtree is scanned whole, in index order.
+                    for (j, p) in self.points[lo..hi].iter().enumerate() {
+                        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                        if d2 < best {
+                            best = d2;
+                            arg = Some(lo + j);
+                        }
+                    }
+                    break;
+                }
                 let mid = lo + (hi - lo) / 2;
                 let p = self.points[mid];
                 let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
@@ -1258,10 +1276,23 @@ pub fn track_cloud(
 mod tests {
     use super::*;
 
-    /// The search in recursion, as [`KdTree::nearest`] was written first.
-    fn nearest_by_recursion(t: &KdTree, q: [f64; 3], mut best: f64) -> (f64, Option<usize>) {
-        fn search(t: &KdTree, lo: usize, hi: usize, q: [f64; 3], best: &mut f64, arg: &mut Option<usize>) {
+    /// The search in recursion, as [`KdTree::nearest`] was written first,
+    /// with subtrees of at most `leaf` points scanned whole (`leaf` 1: node
+    /// by node throughout, as it was first written).
+    fn nearest_by_recursion(t: &KdTree, q: [f64; 3], mut best: f64, leaf: usize) -> (f64, Option<usize>) {
+        fn search(t: &KdTree, lo: usize, hi: usize, q: [f64; 3], best: &mut f64, arg: &mut Option<usize>, leaf: usize) {
             if lo >= hi {
+                return;
+            }
+            if hi - lo <= leaf {
+                for j in lo..hi {
+                    let p = t.points[j];
+                    let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                    if d2 < *best {
+                        *best = d2;
+                        *arg = Some(j);
+                    }
+                }
                 return;
             }
             let mid = lo + (hi - lo) / 2;
@@ -1281,13 +1312,13 @@ mod tests {
             } else {
                 ((mid + 1, hi), (lo, mid))
             };
-            search(t, near.0, near.1, q, best, arg);
+            search(t, near.0, near.1, q, best, arg, leaf);
             if diff * diff < *best {
-                search(t, far.0, far.1, q, best, arg);
+                search(t, far.0, far.1, q, best, arg, leaf);
             }
         }
         let mut arg = None;
-        search(t, 0, t.points.len(), q, &mut best, &mut arg);
+        search(t, 0, t.points.len(), q, &mut best, &mut arg, leaf);
         (best, arg)
     }
 
@@ -1309,12 +1340,56 @@ mod tests {
             for _ in 0..300 {
                 let q = [(); 3].map(|_| f64::from(rng.random_range(-2..14i8)) / 8.0);
                 for bound in [f64::INFINITY, 0.05, 0.0, f64::NAN] {
-                    let (a, b) = (tree.nearest(q, bound), nearest_by_recursion(&tree, q, bound));
+                    let (a, b) = (tree.nearest(q, bound), nearest_by_recursion(&tree, q, bound, LEAF));
                     assert_eq!(
                         (a.0.to_bits(), a.1),
                         (b.0.to_bits(), b.1),
                         "{n} points, {q:?} within {bound}"
                     );
+                }
+            }
+        }
+    }
+
+    /// Scanning the small subtrees whole finds what the search node by node
+    /// finds: the same squared distance always (ties on a coarse grid
+    /// included), and the same point where no two points are equally near
+    /// (points at random; where two are, the scan may find the other).
+    #[test]
+    fn scanning_small_subtrees_finds_what_the_node_by_node_search_finds() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        for (n, grid) in [
+            (0usize, false),
+            (1, false),
+            (5, true),
+            (17, false),
+            (300, true),
+            (300, false),
+            (3000, false),
+        ] {
+            let pts: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    [(); 3].map(|_| {
+                        if grid {
+                            f64::from(rng.random_range(0..6u8)) / 4.0
+                        } else {
+                            rng.random::<f64>()
+                        }
+                    })
+                })
+                .collect();
+            let tree = KdTree::new(pts);
+            for _ in 0..300 {
+                let q = [(); 3].map(|_| rng.random_range(-0.2..1.4));
+                for bound in [f64::INFINITY, 0.01, 0.0, f64::NAN] {
+                    let (a, b) = (tree.nearest(q, bound), nearest_by_recursion(&tree, q, bound, 1));
+                    assert_eq!(a.0.to_bits(), b.0.to_bits(), "{n} points, {q:?} within {bound}");
+                    if grid {
+                        assert_eq!(a.1.is_some(), b.1.is_some(), "{n} points, {q:?} within {bound}");
+                    } else {
+                        assert_eq!(a.1, b.1, "{n} points, {q:?} within {bound}");
+                    }
                 }
             }
         }
