@@ -493,7 +493,7 @@ impl KdTree {
                     break;
                 }
                 let mid = lo + (hi - lo) / 2;
-                let p = self.points[mid];
+                let p = &self.points[mid];
                 let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
                 if d2 < best {
                     best = d2;
