@@ -395,7 +395,10 @@ impl RenderScene {
                 over_boxes
                     .iter()
                     .map(|b| {
-                        let corners = box_corners(b.mn, b.mx);
+                        // The item's oriented box, as for the camera rays.
+                        let it = &self.items[b.k];
+                        let local = it.shape.compute_local_aabb();
+                        let corners = box_corners(local.mins.to_array(), local.maxs.to_array()).map(|q| it.pose * q);
                         let everywhere = Cull {
                             hull: None,
                             rows: (i32::MIN, i32::MAX),
@@ -1180,13 +1183,24 @@ mod tests {
     #[test]
     fn shadow_culling_drops_no_shadow() {
         use crate::scene::Sensors;
-        for (scene, object) in [("katana", "pepsi_can"), ("kuka", "coffee_box"), ("katana", "book")] {
+        let cases = [
+            ("katana", "pepsi_can", 0.0),
+            ("kuka", "coffee_box", 0.0),
+            ("katana", "book", 0.0),
+            // The arm and the object turned: oriented boxes askew in the world.
+            ("katana", "green_tea_box", 0.45f32),
+            ("kuka", "biscuit_box", -0.35),
+        ];
+        for (scene, object, turn) in cases {
             let s = Scene::load(scene_path(scene)).unwrap();
             let l = s.lighting.for_sensors(Sensors::Realistic);
             let mut rig = Rig::new(&s).unwrap();
             let o = s.object(object).unwrap();
             let pose = s.pose(&s.default_pose).unwrap();
-            rig.place_object(&s, o, pose, 0.0, crate::physics::Jittered::draw(&s, o, 0));
+            rig.place_object(&s, o, pose, 2.0 * turn, crate::physics::Jittered::draw(&s, o, 0));
+            if turn != 0.0 {
+                turn_arm(&mut rig, turn, &l);
+            }
             let mut fixed = RenderScene::from_rig(&rig, &l);
             fixed.retain(|r| r.is_static());
             let mut moving = RenderScene::from_rig(&rig, &l);
@@ -1200,7 +1214,14 @@ mod tests {
                 NO_SHADOW_CULLING.with(|c| c.set(true));
                 let all = moving.render_over(&cam, true, &base);
                 NO_SHADOW_CULLING.with(|c| c.set(false));
-                assert_eq!(culled.rgb, all.rgb, "{scene} {}", cam.name);
+                let (a, b) = (culled.rgb.as_ref().unwrap(), all.rgb.as_ref().unwrap());
+                let differ = a.iter().zip(b).filter(|(x, y)| x != y).count();
+                assert_eq!(
+                    (a.len(), differ),
+                    (b.len(), 0),
+                    "{scene} {object} {turn}, {}: bytes differ",
+                    cam.name
+                );
                 // Pixels of the static layer that a moving item shadows.
                 shadowed += all
                     .rgb
@@ -1289,6 +1310,28 @@ mod tests {
         }
     }
 
+    /// Turns the arm's joints by ±`turn` (alternately) from where they are,
+    /// and checks that at least two links turned.
+    fn turn_arm(rig: &mut Rig, turn: f32, lighting: &crate::scene::Lighting) {
+        let rest = RenderScene::from_rig(rig, lighting);
+        let q: Vec<f32> = rig
+            .arm
+            .configuration(&rig.world)
+            .iter()
+            .enumerate()
+            .map(|(j, q)| q + if j % 2 == 0 { turn } else { -turn })
+            .collect();
+        rig.arm.set_configuration(&mut rig.world, &q);
+        // The colliders follow their bodies at a step.
+        rig.step();
+        let turned = RenderScene::from_rig(rig, lighting);
+        let links =
+            rest.items.iter().zip(&turned.items).filter(|(a, b)| {
+                matches!(a.role, Role::Arm(_)) && a.pose.rotation.angle_between(b.pose.rotation) > 0.1
+            });
+        assert!(links.count() >= 2, "the arm did not turn");
+    }
+
     /// The culling by each item's projected box changes no byte of a
     /// render: with the arm turned (links whose own boxes lie askew in the
     /// world) and the object turned, depth, ids and colour are those of a
@@ -1310,22 +1353,8 @@ mod tests {
                 let pose = s.pose(s.poses.keys().last().unwrap()).unwrap();
                 rig.place_object(&s, o, pose, 2.0 * turn, crate::physics::Jittered::draw(&s, o, 0));
                 let lighting = s.lighting.for_sensors(sensors);
-                let rest = RenderScene::from_rig(&rig, &lighting);
-                let q: Vec<f32> = rig
-                    .arm
-                    .configuration(&rig.world)
-                    .iter()
-                    .enumerate()
-                    .map(|(j, q)| q + if j % 2 == 0 { turn } else { -turn })
-                    .collect();
-                rig.arm.set_configuration(&mut rig.world, &q);
-                // The colliders follow their bodies at a step.
-                rig.step();
+                turn_arm(&mut rig, turn, &lighting);
                 let rs = RenderScene::from_rig(&rig, &lighting);
-                let turned = rest.items.iter().zip(&rs.items).filter(|(a, b)| {
-                    matches!(a.role, Role::Arm(_)) && a.pose.rotation.angle_between(b.pose.rotation) > 0.1
-                });
-                assert!(turned.count() >= 2, "{scene}: the arm did not turn");
                 for spec in &s.cameras {
                     let cam = Camera::from_spec(spec).for_sensors(sensors).scaled(160, 120);
                     for colour in [false, true] {
