@@ -106,14 +106,21 @@ def test_training_releases_the_interpreter_lock():
     X = rng.normal(size=(20_000, 12))
     y = (X[:, 0] > 0).astype(int)
     est = afford.GLVQ(max_iter=1, random_state=0).fit(X[:200], y[:200])
-    t0 = time.perf_counter()
-    afford.GLVQ(max_iter=30, random_state=0).fit(X, y)
-    alone = time.perf_counter() - t0
+    # A fit long enough to tell a stall from scheduling noise on a machine
+    # of any speed: the epochs doubled until it takes a quarter second.
+    epochs = 30
+    while True:
+        t0 = time.perf_counter()
+        afford.GLVQ(max_iter=epochs, random_state=0).fit(X, y)
+        alone = time.perf_counter() - t0
+        if alone > 0.25 or epochs >= 30 * 2**7:
+            break
+        epochs *= 2
     assert alone > 0.05, "too fast to tell"
     done = threading.Event()
 
     def train():
-        afford.GLVQ(max_iter=30, random_state=0).fit(X, y)
+        afford.GLVQ(max_iter=epochs, random_state=0).fit(X, y)
         done.set()
 
     t = threading.Thread(target=train)
