@@ -72,6 +72,14 @@ impl RenderItem {
         let t = self.com + self.linvel * dt + rot * (x - self.com);
         Pose::from_parts(t, (rot * self.pose.rotation).normalize())
     }
+
+    /// The corners of its oriented bounding box: its own frame's box,
+    /// posed. It holds the item more tightly than the world box of a
+    /// turned item, so the renderer culls by it.
+    fn oriented_corners(&self) -> [Vector; 8] {
+        let local = self.shape.compute_local_aabb();
+        box_corners(local.mins.to_array(), local.maxs.to_array()).map(|q| self.pose * q)
+    }
 }
 
 /// A snapshot of everything visible.
@@ -273,10 +281,9 @@ impl RenderScene {
         let c2w = camera.camera_to_world;
         let eye = camera.eye();
         // Culling data per item: the convex hull of its projected oriented
-        // bounding box — its own frame's box, posed, which holds the item
-        // more tightly than the world box of a turned link — (None if a
-        // corner is behind the camera: then it may cover any pixel), its row
-        // range, and its world bounding box's distance from the eye.
+        // bounding box ([`RenderItem::oriented_corners`]; None if a corner
+        // is behind the camera: then it may cover any pixel), its row range,
+        // and its world bounding box's distance from the eye.
         struct Cull {
             hull: Option<Vec<(f32, f32)>>,
             rows: (i32, i32),
@@ -300,10 +307,9 @@ impl RenderScene {
                         dmin,
                     };
                 }
-                let local = it.shape.compute_local_aabb();
                 let mut pts = Vec::with_capacity(8);
-                for p in box_corners(local.mins.to_array(), local.maxs.to_array()) {
-                    match camera.project_ideal(it.pose * p) {
+                for p in it.oriented_corners() {
+                    match camera.project_ideal(p) {
                         Some((u, v, _)) => pts.push((u, v)),
                         None => {
                             return Cull {
@@ -396,9 +402,7 @@ impl RenderScene {
                     .iter()
                     .map(|b| {
                         // The item's oriented box, as for the camera rays.
-                        let it = &self.items[b.k];
-                        let local = it.shape.compute_local_aabb();
-                        let corners = box_corners(local.mins.to_array(), local.maxs.to_array()).map(|q| it.pose * q);
+                        let corners = self.items[b.k].oriented_corners();
                         let everywhere = Cull {
                             hull: None,
                             rows: (i32::MIN, i32::MAX),

@@ -45,10 +45,9 @@ pub struct DepthImage {
 
 /// A depth (m) as 16-bit millimetres: `z·1000` rounded half away from
 /// zero, 0 where `z` is missing, not positive, rounds below 1 mm or beyond
-/// 65 535 mm. Without branches, so
-/// that a frame's conversion vectorises: where the depth is kept,
-/// `z·1000 + 0.5` lies in [1, 65 536) and its truncation is the rounded
-/// value; elsewhere 0 is converted and discarded.
+/// 65 535 mm. Without branches, so that a frame's conversion vectorises:
+/// where the depth is kept, `z·1000 + 0.5` lies in [1, 65 536) and its
+/// truncation is the rounded value; elsewhere 0 is converted and discarded.
 #[inline]
 fn millimetres(z: f32) -> u16 {
     let x = z * 1000.0;

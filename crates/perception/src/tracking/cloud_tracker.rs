@@ -417,6 +417,13 @@ impl CloudTracking {
 /// [`KdTree::nearest`] rather than searched node by node.
 const LEAF: usize = 16;
 
+/// The squared distance of two points, as every search of [`KdTree`]
+/// computes it.
+#[inline(always)]
+fn dist2(p: &[f64; 3], q: &[f64; 3]) -> f64 {
+    (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)
+}
+
 /// A static 3-d tree over points for nearest-neighbour queries.
 struct KdTree {
     points: Vec<[f64; 3]>,
@@ -484,7 +491,7 @@ impl KdTree {
                 if hi - lo <= LEAF {
                     // A small subtree is scanned whole, in index order.
                     for (j, p) in self.points[lo..hi].iter().enumerate() {
-                        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                        let d2 = dist2(p, &q);
                         if d2 < best {
                             best = d2;
                             arg = Some(lo + j);
@@ -494,7 +501,7 @@ impl KdTree {
                 }
                 let mid = lo + (hi - lo) / 2;
                 let p = &self.points[mid];
-                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                let d2 = dist2(p, &q);
                 if d2 < best {
                     best = d2;
                     arg = Some(mid);
@@ -538,8 +545,8 @@ impl KdTree {
             return;
         }
         let mid = lo + (hi - lo) / 2;
-        let p = self.points[mid];
-        if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2) <= r2 {
+        let p = &self.points[mid];
+        if dist2(p, &q) <= r2 {
             out.push(mid);
         }
         if hi - lo == 1 {
@@ -1287,7 +1294,7 @@ mod tests {
             if hi - lo <= leaf {
                 for j in lo..hi {
                     let p = t.points[j];
-                    let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                    let d2 = dist2(&p, &q);
                     if d2 < *best {
                         *best = d2;
                         *arg = Some(j);
@@ -1297,7 +1304,7 @@ mod tests {
             }
             let mid = lo + (hi - lo) / 2;
             let p = t.points[mid];
-            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+            let d2 = dist2(&p, &q);
             if d2 < *best {
                 *best = d2;
                 *arg = Some(mid);
