@@ -212,14 +212,18 @@ impl<'a> AlbedoLookup<'a> {
             return 0.0;
         }
         let k = &self.k;
-        // The surface point, for the materials and the search that need it.
-        let point = || {
-            // `camera.pixel_dir_camera(u, v)`, looked up.
-            let (x, y) = match &self.dirs {
-                Some(m) => m[v * w + u],
-                None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
-            };
-            self.c2w.transform_point(Vector::new(x, y, 1.0) * z)
+        // The surface point, for the materials and the search that need it,
+        // computed at most once.
+        let mut surface_point = None;
+        let mut point = || {
+            *surface_point.get_or_insert_with(|| {
+                // `camera.pixel_dir_camera(u, v)`, looked up.
+                let (x, y) = match &self.dirs {
+                    Some(m) => m[v * w + u],
+                    None => ((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy),
+                };
+                self.c2w.transform_point(Vector::new(x, y, 1.0) * z)
+            })
         };
         let id = buffers.instance[v * w + u] as usize;
         let cands = &self.by_id[id];

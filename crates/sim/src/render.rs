@@ -1057,35 +1057,73 @@ const WOOD_RES: usize = 250;
 /// The cached tile covers this many metres square and repeats beyond.
 const WOOD_TILE_M: f32 = 1.5;
 
-/// Wood-grain laminate, sampled from a cached periodic tile of
-/// [`wood_procedural`] (4 mm texels, 8-bit, 420 kB so it stays in cache),
-/// bilinearly interpolated.
-pub fn wood(p: Vector, dark: bool) -> [f32; 3] {
+/// `x.floor()`, bit for bit, without a library call: the x86-64 baseline
+/// has no rounding instruction, so `f32::floor` is a call to `floorf`, which
+/// keeps [`wood`]'s arithmetic in memory around it. Exact: below 2²³ in
+/// magnitude the truncation `x as i32` is exact, and one less is the floor
+/// where it rounded up; from 2²³ on (and for ±∞, NaN) every f32 is its own
+/// floor.
+#[inline]
+fn floor(x: f32) -> f32 {
+    if x.abs() < 8_388_608.0 {
+        // The truncation, with the sign of x so that −0.0 stays −0.0.
+        let t = (x as i32 as f32).copysign(x);
+        if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x
+    }
+}
+
+/// Texels along each side of the cached wood tile.
+const WOOD_N: usize = (WOOD_RES as f32 * WOOD_TILE_M) as usize;
+
+/// The cached wood tile, [`WOOD_N`] texels square of [`wood_procedural`]
+/// (8-bit), stored with its first column repeated after its last and its
+/// first row after its last — (N + 1)² texels — so a bilinear fetch reads
+/// two adjacent texels of two adjacent rows without wrapping an index.
+fn wood_tile() -> &'static [[u8; 3]] {
     static TILE: std::sync::OnceLock<Vec<[u8; 3]>> = std::sync::OnceLock::new();
-    let n = (WOOD_RES as f32 * WOOD_TILE_M) as usize;
-    let tile = TILE.get_or_init(|| {
-        (0..n * n)
+    TILE.get_or_init(|| {
+        let n = WOOD_N;
+        let base: Vec<[u8; 3]> = (0..n * n)
             .into_par_iter()
             .map(|i| {
                 let (x, y) = ((i % n) as f32 / WOOD_RES as f32, (i / n) as f32 / WOOD_RES as f32);
                 wood_procedural(Vector::new(x, y, 0.0), false).map(|c| (c * 255.0).round().clamp(0.0, 255.0) as u8)
             })
+            .collect();
+        (0..(n + 1) * (n + 1))
+            .map(|i| base[(i / (n + 1)) % n * n + (i % (n + 1)) % n])
             .collect()
-    });
+    })
+}
+
+/// Wood-grain laminate, sampled from a cached periodic tile of
+/// [`wood_procedural`] (4 mm texels, 8-bit, 424 kB so it stays in cache),
+/// bilinearly interpolated.
+pub fn wood(p: Vector, dark: bool) -> [f32; 3] {
+    let tile = wood_tile();
+    let n = WOOD_N;
     // Offset so both scenes' tables (x in [-0.2, 1.2], y in [-0.7, 0.7] m) fit
     // in one tile without a seam.
     let wrap = |v: f32| {
         let t = v / WOOD_TILE_M;
-        (t - t.floor()) * n as f32
+        (t - floor(t)) * n as f32
     };
     let (fx, fy) = (wrap(p.x + 0.2), wrap(p.y + 0.72));
-    // fx, fy ∈ [0, n]: the texel indices modulo n without a division.
-    let wrap_index = |i: usize| if i >= n { i - n } else { i };
-    let (x0, y0) = (wrap_index(fx as usize), wrap_index(fy as usize));
-    let (x1, y1) = (wrap_index(x0 + 1), wrap_index(y0 + 1));
-    let (tx, ty) = (fx - fx.floor(), fy - fy.floor());
-    let texel = |x: usize, y: usize| tile[y * n + x];
-    let (a, b, c00, d) = (texel(x0, y0), texel(x1, y0), texel(x0, y1), texel(x1, y1));
+    // fx, fy ∈ [0, n] (NaN for a NaN point, whose texel is 0 and whose
+    // colour is NaN, as before): the truncation is the floor, and the texel
+    // indices modulo n need no division.
+    let (ix, iy) = (fx as u32, fy as u32);
+    let (tx, ty) = (fx - ix as f32, fy - iy as f32);
+    let wrap_index = |i: u32| if i as usize >= n { i as usize - n } else { i as usize };
+    let i00 = wrap_index(iy) * (n + 1) + wrap_index(ix);
+    let (top, bottom) = (&tile[i00..i00 + 2], &tile[i00 + n + 1..i00 + n + 3]);
+    let (a, b, c00, d) = (top[0], top[1], bottom[0], bottom[1]);
     let mut c = [0.0f32; 3];
     for k in 0..3 {
         let top = a[k] as f32 + (b[k] as f32 - a[k] as f32) * tx;
@@ -1757,6 +1795,47 @@ mod tests {
         }
         assert!(both > 300, "{both}");
         assert!(changed * 5 > both, "only {changed} of {both} object pixels changed");
+    }
+
+    #[test]
+    fn the_inline_floor_is_floor_bit_for_bit() {
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            0.999_999_94,
+            -0.999_999_94,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            -8_388_609.0,
+            3.0e9,
+            -3.0e9,
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        // Every exponent, with a spread of mantissas, both signs.
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..200_000 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let x = f32::from_bits(rng as u32);
+            if x.is_finite() {
+                xs.push(x);
+            }
+        }
+        for x in xs {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor({x:e})");
+        }
+        assert!(floor(f32::NAN).is_nan());
     }
 
     #[test]
