@@ -558,7 +558,8 @@ impl RenderScene {
                     }
                     let local = Ray::new(eye_local[i], inv[i].rotation * dir);
                     let shape = &self.items[i].shape;
-                    if let TypedShape::Cylinder(c) = shape.as_typed_shape() {
+                    let typed = shape.as_typed_shape();
+                    if let TypedShape::Cylinder(c) = typed {
                         // parry's cylinder cast is GJK-based; the analytic
                         // intersection of the same cylinder is several times faster.
                         if let Some((toi, n)) = ray_cylinder(&local, c.half_height, c.radius, best_t) {
@@ -572,7 +573,10 @@ impl RenderScene {
                                 best = Some((i, hit.normal));
                             }
                         }
-                    } else if let Some(toi) = shape.cast_local_ray(&local, best_t, true) {
+                    } else if let Some(toi) = match typed {
+                        TypedShape::Cuboid(c) => ray_cuboid_solid(&local, c.half_extents, best_t),
+                        _ => shape.cast_local_ray(&local, best_t, true),
+                    } {
                         if toi < best_t {
                             best_t = toi;
                             best = Some((i, Vector::ZERO));
@@ -874,6 +878,38 @@ fn box_corners(mn: [f32; 3], mx: [f32; 3]) -> [Vector; 8] {
             if k & 4 == 0 { mn[2] } else { mx[2] },
         )
     })
+}
+
+/// Time of impact of `ray` with the solid box `[−half, half]`, at most
+/// `max_t`: parry's `Cuboid::cast_local_ray(ray, max_t, true)` (the slab
+/// test of its `Aabb`), operation for operation, so the same bits — but
+/// inlined here, where parry's is a call through the shape and then one
+/// more into the box's test (40 % of a depth-only Kinect render by `perf`).
+#[inline]
+fn ray_cuboid_solid(ray: &Ray, half: Vector, max_t: f32) -> Option<f32> {
+    let (o, d) = (ray.origin.to_array(), ray.dir.to_array());
+    let (mn, mx) = ((-half).to_array(), half.to_array());
+    let (mut tmin, mut tmax) = (0.0f32, max_t);
+    for a in 0..3 {
+        if d[a] == 0.0 {
+            if o[a] < mn[a] || o[a] > mx[a] {
+                return None;
+            }
+        } else {
+            let denom = 1.0 / d[a];
+            let mut near = (mn[a] - o[a]) * denom;
+            let mut far = (mx[a] - o[a]) * denom;
+            if near > far {
+                std::mem::swap(&mut near, &mut far);
+            }
+            tmin = tmin.max(near);
+            tmax = tmax.min(far);
+            if tmin > tmax {
+                return None;
+            }
+        }
+    }
+    Some(tmin)
 }
 
 /// Slab test: whether the ray `o + t·d`, t ≥ 0, meets the box `[mn, mx]`.
@@ -1795,6 +1831,45 @@ mod tests {
         }
         assert!(both > 300, "{both}");
         assert!(changed * 5 > both, "only {changed} of {both} object pixels changed");
+    }
+
+    #[test]
+    fn the_inline_cuboid_cast_is_parrys_bit_for_bit() {
+        use parry3d::query::RayCast;
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for k in 0..200_000 {
+            let half = Vector::new(0.05 + next().abs(), 0.05 + next().abs(), 0.05 + next().abs());
+            let origin = Vector::new(next(), next(), next()) * 3.0;
+            // Rays at the box, past it, along axes (zero components) and
+            // grazing its faces; from inside too.
+            let mut dir = match k % 4 {
+                0 => Vector::new(next(), next(), next()),
+                1 => Vector::new(next(), 0.0, next()),
+                2 => Vector::new(0.0, 0.0, next()),
+                _ => Vector::new(half.x * next().signum(), half.y, half.z * next().signum()) - origin,
+            };
+            if dir == Vector::ZERO {
+                dir = Vector::X;
+            }
+            let ray = Ray::new(origin, dir);
+            let max_t = if k % 3 == 0 { f32::MAX } else { 2.0 * next().abs() };
+            let theirs = parry3d::shape::Cuboid::new(half).cast_local_ray(&ray, max_t, true);
+            let ours = ray_cuboid_solid(&ray, half, max_t);
+            assert_eq!(
+                ours.map(f32::to_bits),
+                theirs.map(f32::to_bits),
+                "ray {ray:?} box {half:?} max {max_t}"
+            );
+            hits += usize::from(ours.is_some());
+        }
+        assert!(hits > 20_000, "{hits} hits");
     }
 
     #[test]
