@@ -885,6 +885,9 @@ fn box_corners(mn: [f32; 3], mx: [f32; 3]) -> [Vector; 8] {
 /// test of its `Aabb`), operation for operation, so the same bits — but
 /// inlined here, where parry's is a call through the shape and then one
 /// more into the box's test (40 % of a depth-only Kinect render by `perf`).
+/// [`ray_hits_box`] is the same slab test with its own arithmetic (it
+/// divides, and treats |d| < 10⁻¹² as zero): the two keep their callers'
+/// bits, so they are not one function.
 #[inline]
 fn ray_cuboid_solid(ray: &Ray, half: Vector, max_t: f32) -> Option<f32> {
     let (o, d) = (ray.origin.to_array(), ray.dir.to_array());
