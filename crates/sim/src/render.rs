@@ -1839,13 +1839,9 @@ mod tests {
     #[test]
     fn the_inline_cuboid_cast_is_parrys_bit_for_bit() {
         use parry3d::query::RayCast;
-        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut next = move || rng.random_range(-1.0f32..1.0);
         let mut hits = 0;
         for k in 0..200_000 {
             let half = Vector::new(0.05 + next().abs(), 0.05 + next().abs(), 0.05 + next().abs());
@@ -1900,12 +1896,10 @@ mod tests {
             f32::NEG_INFINITY,
         ];
         // Every exponent, with a spread of mantissas, both signs.
-        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
         for _ in 0..200_000 {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            let x = f32::from_bits(rng as u32);
+            let x = f32::from_bits(rng.random::<u32>());
             if x.is_finite() {
                 xs.push(x);
             }
